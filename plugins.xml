@@ -1,0 +1,48 @@
+<!-- Layers this package provides, in pluginlib's class_loader manifest format.
+     "type" is the Python module path and class; the costmap_2d:: names are
+     aliases so that unchanged costmap_2d YAML files load these classes. -->
+<class_libraries>
+  <library path="costmap_2d_py">
+    <class name="costmap_2d_py::StaticLayer"
+           type="costmap_2d_py.layers.static_layer.StaticLayer"
+           base_class_type="costmap_2d_py::Layer">
+      <description>Copies a nav_msgs/OccupancyGrid map (and its updates) into the costmap.</description>
+    </class>
+    <class name="costmap_2d_py::ObstacleLayer"
+           type="costmap_2d_py.layers.obstacle_layer.ObstacleLayer"
+           base_class_type="costmap_2d_py::Layer">
+      <description>Marks obstacles seen by laser scans and point clouds and clears free space by 2D raytracing.</description>
+    </class>
+    <class name="costmap_2d_py::VoxelLayer"
+           type="costmap_2d_py.layers.voxel_layer.VoxelLayer"
+           base_class_type="costmap_2d_py::Layer">
+      <description>Tracks obstacles in a 3D voxel grid, clears by 3D raytracing and projects the columns onto the costmap.</description>
+    </class>
+    <class name="costmap_2d_py::InflationLayer"
+           type="costmap_2d_py.layers.inflation_layer.InflationLayer"
+           base_class_type="costmap_2d_py::Layer">
+      <description>Spreads decaying cost around lethal cells out to the inflation radius.</description>
+    </class>
+
+    <class name="costmap_2d::StaticLayer"
+           type="costmap_2d_py.layers.static_layer.StaticLayer"
+           base_class_type="costmap_2d_py::Layer">
+      <description>Alias of costmap_2d_py::StaticLayer under the C++ costmap_2d name.</description>
+    </class>
+    <class name="costmap_2d::ObstacleLayer"
+           type="costmap_2d_py.layers.obstacle_layer.ObstacleLayer"
+           base_class_type="costmap_2d_py::Layer">
+      <description>Alias of costmap_2d_py::ObstacleLayer under the C++ costmap_2d name.</description>
+    </class>
+    <class name="costmap_2d::VoxelLayer"
+           type="costmap_2d_py.layers.voxel_layer.VoxelLayer"
+           base_class_type="costmap_2d_py::Layer">
+      <description>Alias of costmap_2d_py::VoxelLayer under the C++ costmap_2d name.</description>
+    </class>
+    <class name="costmap_2d::InflationLayer"
+           type="costmap_2d_py.layers.inflation_layer.InflationLayer"
+           base_class_type="costmap_2d_py::Layer">
+      <description>Alias of costmap_2d_py::InflationLayer under the C++ costmap_2d name.</description>
+    </class>
+  </library>
+</class_libraries>

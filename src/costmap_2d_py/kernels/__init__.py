@@ -1,0 +1,1 @@
+"""numba kernels: jitted functions on numpy arrays and scalars only."""

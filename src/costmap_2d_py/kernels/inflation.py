@@ -1,0 +1,476 @@
+"""Inflation kernels: spread decaying cost around lethal cells of a flat uint8 grid.
+
+Two propagations share one cost table:
+
+* `inflate_reference` reproduces costmap_2d's InflationLayer::updateCosts
+  cell for cell. The reference keeps a std::map from the exact double
+  distance to a vector of cells; bins are visited in increasing distance,
+  each bin in insertion order, and a cell pushed into the bin being visited
+  is still visited in that pass (the loop re-reads the vector's size). A
+  cell pushed into a bin *below* the one being visited is never visited
+  (the map iterator has already passed it). Here the finite set of possible
+  distances (hypot(dx, dy) <= cell radius) is numbered once, `bin_table`
+  maps (|dx|, |dy|) to a bin number, and each bin is a linked list of
+  fixed-size chunks taken from one preallocated pool, so the hot loop
+  allocates nothing and touches no Python object.
+
+* `inflate_distance_transform` gives each cell the cost of its true nearest
+  lethal seed (exact Euclidean distance transform, two separable passes in
+  the manner of Felzenszwalb & Huttenlocher, parallel over rows then over
+  column tiles). See `costmap_2d_py.layers.inflation_layer` for where it
+  differs from the reference.
+
+Distances and costs are built here too, with numba's math.hypot and
+math.exp: both call the C library (glibc) exactly as the compiled C++ does,
+whereas Python's math.hypot and numpy's exp round differently in the last
+bit for some inputs, which would move a cell to another bin or another cost.
+"""
+
+import math
+
+import numba
+import numpy as np
+
+_FREE_SPACE = 0
+_INSCRIBED = 253
+_LETHAL = 254
+_NO_INFORMATION = 255
+
+# Entries per chunk of a bin; an entry is (x, y, src_x, src_y) as int32.
+CHUNK_ENTRIES = 256
+_ENTRY_WORDS = 4
+
+
+# --------------------------------------------------------------------------
+# Tables
+
+
+@numba.njit(cache=True, nogil=True)
+def compute_cost(distance_cells, resolution, inscribed_radius, weight):
+    """Cost (0..254) of a cell `distance_cells` (float, cells) from a lethal cell.
+
+    resolution in m/cell, inscribed_radius in m, weight = cost_scaling_factor
+    (1/m). The C++ evaluates (-1.0 * weight) * (d - inscribed) and truncates
+    252 * factor to unsigned char; the same operations in the same order here.
+    """
+    if distance_cells == 0.0:
+        return _LETHAL
+    if distance_cells * resolution <= inscribed_radius:
+        return _INSCRIBED
+    euclidean_distance = distance_cells * resolution
+    factor = math.exp(-1.0 * weight * (euclidean_distance - inscribed_radius))
+    value = (_INSCRIBED - 1) * factor
+    # A negative weight makes factor > 1, which the reference's cast leaves
+    # undefined; saturate rather than wrap.
+    if value >= 255.0:
+        return 255
+    return int(value)
+
+
+@numba.njit(cache=True, nogil=True)
+def build_distance_table(cell_radius):
+    """hypot(i, j) for 0 <= i, j <= cell_radius + 1: float64 (r+2, r+2), cells."""
+    n = cell_radius + 2
+    out = np.empty((n, n), dtype=np.float64)
+    for i in range(n):
+        for j in range(n):
+            out[i, j] = math.hypot(float(i), float(j))
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def build_cost_table(distances, resolution, inscribed_radius, weight):
+    """compute_cost of every entry of `distances`: uint8, same shape."""
+    n0, n1 = distances.shape
+    out = np.empty((n0, n1), dtype=np.uint8)
+    for i in range(n0):
+        for j in range(n1):
+            out[i, j] = compute_cost(distances[i, j], resolution, inscribed_radius, weight)
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def build_bin_table(distances, cell_radius):
+    """Number the distinct distances <= cell_radius in increasing order.
+
+    Returns (bin_table, bin_distances): bin_table int32 of the shape of
+    `distances`, the bin of each (|dx|, |dy|) or -1 beyond the radius (the
+    reference does not enqueue those); bin_distances float64 (n_bins,),
+    sorted, bin_distances[0] == 0.0. Equality is exact on the doubles, as
+    for the reference's std::map keys.
+    """
+    limit = float(cell_radius)
+    flat = distances.ravel()
+    inside = flat[flat <= limit]
+    bin_distances = np.unique(inside)
+    n0, n1 = distances.shape
+    table = np.full((n0, n1), -1, dtype=np.int32)
+    for i in range(n0):
+        for j in range(n1):
+            d = distances[i, j]
+            if d <= limit:
+                table[i, j] = np.searchsorted(bin_distances, d)
+    return table, bin_distances
+
+
+# --------------------------------------------------------------------------
+# Reference-order propagation
+
+
+@numba.njit(cache=True, nogil=True)
+def new_chunk_pool(n_chunks):
+    """A pool for `inflate_reference`: (entries int32, chunk_next int32,
+    chunk_count int32, free_stack int32). It grows as needed."""
+    entries = np.empty(n_chunks * CHUNK_ENTRIES * _ENTRY_WORDS, dtype=np.int32)
+    chunk_next = np.empty(n_chunks, dtype=np.int32)
+    chunk_count = np.empty(n_chunks, dtype=np.int32)
+    free_stack = np.empty(n_chunks, dtype=np.int32)
+    return entries, chunk_next, chunk_count, free_stack
+
+
+@numba.njit(cache=True, nogil=True)
+def _grow_pool(entries, chunk_next, chunk_count, free_stack, free_top):
+    """Twice the chunks; the new ones go on the free stack. Returns the new
+    (entries, chunk_next, chunk_count, free_stack, free_top)."""
+    old = chunk_next.size
+    new = 2 * old
+    new_entries = np.empty(new * CHUNK_ENTRIES * _ENTRY_WORDS, dtype=np.int32)
+    new_entries[: entries.size] = entries
+    new_next = np.empty(new, dtype=np.int32)
+    new_next[:old] = chunk_next
+    new_count = np.empty(new, dtype=np.int32)
+    new_count[:old] = chunk_count
+    new_free = np.empty(new, dtype=np.int32)
+    new_free[:free_top] = free_stack[:free_top]
+    for c in range(new - 1, old - 1, -1):
+        new_free[free_top] = c
+        free_top += 1
+    return new_entries, new_next, new_count, new_free, free_top
+
+
+@numba.njit(cache=True, nogil=True)
+def _push(b, x, y, sx, sy, entries, chunk_next, chunk_count, free_stack, free_top, bin_head, bin_tail):
+    """Append (x, y, sx, sy) to bin b; the caller guarantees a free chunk.
+    Returns the new free_top."""
+    tail = bin_tail[b]
+    if tail < 0 or chunk_count[tail] == CHUNK_ENTRIES:
+        free_top -= 1
+        c = free_stack[free_top]
+        chunk_next[c] = -1
+        chunk_count[c] = 0
+        if tail < 0:
+            bin_head[b] = c
+        else:
+            chunk_next[tail] = c
+        bin_tail[b] = c
+        tail = c
+    k = chunk_count[tail]
+    base = (tail * CHUNK_ENTRIES + k) * _ENTRY_WORDS
+    entries[base] = x
+    entries[base + 1] = y
+    entries[base + 2] = sx
+    entries[base + 3] = sy
+    chunk_count[tail] = k + 1
+    return free_top
+
+
+# Slots of the small int64 array through which `_propagate` pauses and resumes.
+_ST_PHASE, _ST_J, _ST_I, _ST_BIN, _ST_CHUNK, _ST_POS, _ST_FREE_TOP = 0, 1, 2, 3, 4, 5, 6
+_PHASE_SEEDS, _PHASE_BINS = 0, 1
+
+
+@numba.njit(cache=True, nogil=True)
+def _propagate(
+    master, size_x, size_y, min_i, min_j, max_i, max_j,
+    bin_table, cost_table, n_bins, inflate_unknown, seen,
+    entries, chunk_next, chunk_count, free_stack, bin_head, bin_tail, state,
+):
+    """The propagation proper, on a pool it never reallocates: when the pool
+    may run dry it saves its place in `state` and returns 1; the caller grows
+    the pool and calls again. Returns 0 when done. (Rebinding arrays inside
+    the hot loop would cost numba reference counting at every cell.)"""
+    free_top = state[_ST_FREE_TOP]
+    if state[_ST_PHASE] == _PHASE_SEEDS:
+        # Seeds: the window's lethal cells, row by row, all at distance 0.
+        i = state[_ST_I]
+        for j in range(state[_ST_J], max_j):
+            row = j * size_x
+            while i < max_i:
+                if master[row + i] == _LETHAL:
+                    if free_top < 1:
+                        state[_ST_J] = j
+                        state[_ST_I] = i
+                        state[_ST_FREE_TOP] = free_top
+                        return 1
+                    free_top = _push(0, i, j, i, j, entries, chunk_next, chunk_count,
+                                     free_stack, free_top, bin_head, bin_tail)
+                i += 1
+            i = min_i
+        state[_ST_PHASE] = _PHASE_BINS
+        state[_ST_BIN] = 0
+        state[_ST_CHUNK] = bin_head[0]
+        state[_ST_POS] = 0
+
+    last_x = size_x - 1
+    last_y = size_y - 1
+    b = state[_ST_BIN]
+    c = state[_ST_CHUNK]
+    pos = state[_ST_POS]
+    while b < n_bins:
+        while c >= 0:
+            # chunk_count[c] is re-read: cells pushed into this very bin
+            # while it is being visited are visited in this pass.
+            while pos < chunk_count[c]:
+                if free_top < 4:
+                    state[_ST_BIN] = b
+                    state[_ST_CHUNK] = c
+                    state[_ST_POS] = pos
+                    state[_ST_FREE_TOP] = free_top
+                    return 1
+                base = (c * CHUNK_ENTRIES + pos) * _ENTRY_WORDS
+                pos += 1
+                x = entries[base]
+                y = entries[base + 1]
+                sx = entries[base + 2]
+                sy = entries[base + 3]
+                index = y * size_x + x
+                if seen[index]:
+                    continue
+                seen[index] = 1
+
+                dx = abs(x - sx)
+                dy = abs(y - sy)
+                cost = cost_table[dx, dy]
+                old = master[index]
+                if old == _NO_INFORMATION:
+                    if inflate_unknown:
+                        if cost > _FREE_SPACE:
+                            master[index] = cost
+                    elif cost >= _INSCRIBED:
+                        master[index] = cost
+                elif cost > old:
+                    master[index] = cost
+
+                # Neighbours in the reference's order: left, up, right, down.
+                # A bin below b is one the reference has already passed.
+                if x > 0 and not seen[index - 1]:
+                    nb = bin_table[abs(x - 1 - sx), dy]
+                    if nb >= b:
+                        free_top = _push(nb, x - 1, y, sx, sy, entries, chunk_next, chunk_count,
+                                         free_stack, free_top, bin_head, bin_tail)
+                if y > 0 and not seen[index - size_x]:
+                    nb = bin_table[dx, abs(y - 1 - sy)]
+                    if nb >= b:
+                        free_top = _push(nb, x, y - 1, sx, sy, entries, chunk_next, chunk_count,
+                                         free_stack, free_top, bin_head, bin_tail)
+                if x < last_x and not seen[index + 1]:
+                    nb = bin_table[abs(x + 1 - sx), dy]
+                    if nb >= b:
+                        free_top = _push(nb, x + 1, y, sx, sy, entries, chunk_next, chunk_count,
+                                         free_stack, free_top, bin_head, bin_tail)
+                if y < last_y and not seen[index + size_x]:
+                    nb = bin_table[dx, abs(y + 1 - sy)]
+                    if nb >= b:
+                        free_top = _push(nb, x, y + 1, sx, sy, entries, chunk_next, chunk_count,
+                                         free_stack, free_top, bin_head, bin_tail)
+            nxt = chunk_next[c]
+            free_stack[free_top] = c
+            free_top += 1
+            c = nxt
+            pos = 0
+        bin_head[b] = -1
+        bin_tail[b] = -1
+        b += 1
+        if b < n_bins:
+            c = bin_head[b]
+            pos = 0
+    state[_ST_FREE_TOP] = free_top
+    return 0
+
+
+@numba.njit(cache=True, nogil=True)
+def inflate_reference(
+    master, size_x, size_y, min_i, min_j, max_i, max_j, cell_radius,
+    bin_table, cost_table, n_bins, inflate_unknown, seen,
+    entries, chunk_next, chunk_count, free_stack,
+):
+    """Inflate `master` in place, in the reference's exact order.
+
+    master: flat uint8 (size_y * size_x,), row-major. [min_i, max_i) x
+    [min_j, max_j): the window already grown by cell_radius and clamped to
+    the grid; its LETHAL cells seed the propagation, which may write cells
+    up to cell_radius beyond it, as the reference does. bin_table int32 and
+    cost_table uint8, both (r+2, r+2), from the build_* functions above.
+    seen: flat uint8 scratch of the grid's size, all zero on entry; it is
+    all zero again on return (only the touched region is cleared).
+    entries..free_stack: a pool from `new_chunk_pool` (contents ignored).
+
+    Returns the pool (entries, chunk_next, chunk_count, free_stack), which
+    may have been grown; keep it for the next call.
+    """
+    n_chunks = chunk_next.size
+    free_top = 0
+    for c in range(n_chunks - 1, -1, -1):
+        free_stack[free_top] = c
+        free_top += 1
+    bin_head = np.full(n_bins, -1, dtype=np.int32)
+    bin_tail = np.full(n_bins, -1, dtype=np.int32)
+    state = np.zeros(7, dtype=np.int64)
+    state[_ST_PHASE] = _PHASE_SEEDS
+    state[_ST_J] = min_j
+    state[_ST_I] = min_i
+    state[_ST_FREE_TOP] = free_top
+
+    if max_i > min_i and max_j > min_j and n_bins > 0:
+        while _propagate(
+            master, size_x, size_y, min_i, min_j, max_i, max_j,
+            bin_table, cost_table, n_bins, inflate_unknown, seen,
+            entries, chunk_next, chunk_count, free_stack, bin_head, bin_tail, state,
+        ):
+            entries, chunk_next, chunk_count, free_stack, free_top = _grow_pool(
+                entries, chunk_next, chunk_count, free_stack, state[_ST_FREE_TOP]
+            )
+            state[_ST_FREE_TOP] = free_top
+
+    # Every visited cell is within cell_radius of a seed in the window.
+    x0 = max(0, min_i - cell_radius)
+    x1 = min(size_x, max_i + cell_radius)
+    y0 = max(0, min_j - cell_radius)
+    y1 = min(size_y, max_j + cell_radius)
+    if x1 > x0:
+        for j in range(y0, y1):
+            seen[j * size_x + x0: j * size_x + x1] = 0
+    return entries, chunk_next, chunk_count, free_stack
+
+
+# --------------------------------------------------------------------------
+# Exact Euclidean distance transform
+
+
+_COLUMN_TILE = 32
+
+
+@numba.njit(cache=True, nogil=True)
+def _apply_cost(master, index, cost, inflate_unknown):
+    old = master[index]
+    if old == _NO_INFORMATION:
+        if inflate_unknown:
+            if cost > _FREE_SPACE:
+                master[index] = cost
+        elif cost >= _INSCRIBED:
+            master[index] = cost
+    elif cost > old:
+        master[index] = cost
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def inflate_distance_transform(
+    master, size_x, size_y, min_i, min_j, max_i, max_j, cell_radius, bin_table, cost_table, inflate_unknown
+):
+    """Inflate `master` in place from each cell's nearest seed.
+
+    Same arguments as `inflate_reference` for the grid, the window and the
+    tables. The seeds are the LETHAL cells of the window. A cell whose
+    nearest seed lies at offset (dx, dy) with bin_table[dx, dy] >= 0 (within
+    the radius) gets cost_table[dx, dy] — the reference's costLookup of that
+    seed — merged with the reference's rule for unknown cells; the others
+    are left alone. Between seeds at the same distance, the envelope's
+    choice decides; their costs differ only if glibc's hypot rounds the two
+    offsets differently across a cost step.
+    """
+    r = cell_radius
+    x0 = max(0, min_i - r)
+    x1 = min(size_x, max_i + r)
+    y0 = max(0, min_j - r)
+    y1 = min(size_y, max_j + r)
+    width = x1 - x0
+    height = y1 - y0
+    if width <= 0 or height <= 0 or max_i <= min_i or max_j <= min_j:
+        return
+
+    # Pass 1, rows: |dx| to the nearest seed in the same row, -1 for none
+    # within r. On a binary input the 1D lower envelope is simply the
+    # nearest seed, found by a forward and a backward scan.
+    row_dx = np.empty((height, width), dtype=np.int32)
+    for q in numba.prange(height):
+        y = y0 + q
+        row = row_dx[q]
+        row[:] = -1
+        if y < min_j or y >= max_j:
+            continue
+        base = y * size_x
+        last = -1
+        for k in range(width):
+            x = x0 + k
+            if x >= min_i and x < max_i and master[base + x] == _LETHAL:
+                last = k
+            if last >= 0 and k - last <= r:
+                row[k] = k - last
+        last = -1
+        for k in range(width - 1, -1, -1):
+            if row[k] == 0:
+                last = k
+            if last >= 0:
+                d = last - k
+                if d <= r and (row[k] < 0 or d < row[k]):
+                    row[k] = d
+
+    # Pass 2, columns, by tiles so that reads and writes stay row-contiguous:
+    # the lower envelope of the parabolas dx[p]^2 + (q - p)^2 over each
+    # column (Felzenszwalb & Huttenlocher), then a lookup at every row.
+    n_tiles = (width + _COLUMN_TILE - 1) // _COLUMN_TILE
+    for t in numba.prange(n_tiles):
+        c0 = t * _COLUMN_TILE
+        c1 = min(width, c0 + _COLUMN_TILE)
+        nc = c1 - c0
+        col = np.empty((nc, height), dtype=np.int64)
+        for q in range(height):
+            for m in range(nc):
+                col[m, q] = row_dx[q, c0 + m]
+        winner = np.empty((nc, height), dtype=np.int64)
+        v = np.empty(height, dtype=np.int64)
+        z = np.empty(height + 1, dtype=np.float64)
+        for m in range(nc):
+            f = col[m]
+            w = winner[m]
+            k = -1
+            for q in range(height):
+                if f[q] < 0:
+                    continue
+                fq = f[q] * f[q]
+                if k < 0:
+                    k = 0
+                    v[0] = q
+                    z[0] = -np.inf
+                    z[1] = np.inf
+                    continue
+                # z[0] is -inf, so k never drops below 0 here.
+                while True:
+                    p = v[k]
+                    s = float((fq + q * q) - (f[p] * f[p] + p * p)) / float(2 * (q - p))
+                    if s <= z[k]:
+                        k -= 1
+                    else:
+                        break
+                k += 1
+                v[k] = q
+                z[k] = s
+                z[k + 1] = np.inf
+            if k < 0:
+                w[:] = -1
+                continue
+            k = 0
+            for q in range(height):
+                while z[k + 1] < q:
+                    k += 1
+                w[q] = v[k]
+        for q in range(height):
+            base = (y0 + q) * size_x + x0 + c0
+            for m in range(nc):
+                p = winner[m, q]
+                if p < 0:
+                    continue
+                dx = col[m, p]
+                dy = abs(q - p)
+                if dx <= r and dy <= r and bin_table[dx, dy] >= 0:
+                    _apply_cost(master, base + m, cost_table[dx, dy], inflate_unknown)

@@ -1,0 +1,110 @@
+"""Polygon rasterisation in map cells (Costmap2D::polygonOutlineCells / convexFillCells).
+
+Cells are (M, 2) int64 arrays of (mx, my). Outlines are traced with the
+shared Bresenham kernel, one full-length ray per edge, the closing edge
+last, and turned back into cells with the grid width, as the reference does.
+
+The fill reproduces the reference's column walk, quirks included: the
+outline is sorted by x with a stable sort (the reference's exchange sort
+only swaps strictly greater neighbours, so equal-x cells keep their trace
+order); each column then takes the first two cells left as its initial
+lowest/highest pair (even when the second belongs to the next column),
+widens it with the rest of the column, and adds every cell from the lowest
+to the highest y, both included. The result is the sorted outline followed
+by the column cells, so outline cells appear twice, as in the C++.
+"""
+
+import numba
+import numpy as np
+
+from costmap_2d_py.kernels.raytrace import UINT_MAX, line_cell_count, raytrace_line_cells
+
+
+@numba.njit(cache=True, nogil=True)
+def polygon_outline_cells(size_x, polygon_cells):
+    """Cells on the outline of a polygon given in map cells, (N, 2) int64 -> (M, 2) int64.
+
+    size_x must be > 0. An empty polygon gives no cells; a single vertex
+    gives that cell (the closing ray from it to itself).
+    """
+    n_vertices = polygon_cells.shape[0]
+    if n_vertices == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    total = 0
+    for i in range(n_vertices):
+        j = i + 1 if i + 1 < n_vertices else 0
+        total += line_cell_count(polygon_cells[i, 0], polygon_cells[i, 1],
+                                 polygon_cells[j, 0], polygon_cells[j, 1], UINT_MAX)
+    offsets = np.empty(total, dtype=np.int64)
+    n = 0
+    for i in range(n_vertices - 1):
+        n = raytrace_line_cells(size_x, polygon_cells[i, 0], polygon_cells[i, 1],
+                                polygon_cells[i + 1, 0], polygon_cells[i + 1, 1], UINT_MAX, offsets, n)
+    last = n_vertices - 1
+    n = raytrace_line_cells(size_x, polygon_cells[last, 0], polygon_cells[last, 1],
+                            polygon_cells[0, 0], polygon_cells[0, 1], UINT_MAX, offsets, n)
+    cells = np.empty((n, 2), dtype=np.int64)
+    width = np.int64(size_x)
+    for k in range(n):
+        my = offsets[k] // width
+        cells[k, 0] = offsets[k] - my * width
+        cells[k, 1] = my
+    return cells
+
+
+@numba.njit(cache=True, nogil=True)
+def convex_fill_cells(size_x, polygon_cells):
+    """Cells filling a convex polygon given in map cells, (N, 2) int64 -> (M, 2) int64.
+
+    Fewer than 3 vertices give no cells. size_x must be > 0.
+    """
+    if polygon_cells.shape[0] < 3:
+        return np.zeros((0, 2), dtype=np.int64)
+    outline = polygon_outline_cells(size_x, polygon_cells)
+    order = np.argsort(outline[:, 0], kind="mergesort")
+    count = outline.shape[0]
+    ordered = np.empty((count, 2), dtype=np.int64)
+    for k in range(count):
+        ordered[k, 0] = outline[order[k], 0]
+        ordered[k, 1] = outline[order[k], 1]
+
+    min_x = ordered[0, 0]
+    max_x = ordered[count - 1, 0]
+    n_columns = max_x - min_x + 1
+    column_x = np.empty(n_columns, dtype=np.int64)
+    column_lo = np.empty(n_columns, dtype=np.int64)
+    column_hi = np.empty(n_columns, dtype=np.int64)
+    used = 0
+    fill = 0
+    i = 0
+    for x in range(min_x, max_x + 1):
+        if i >= count - 1:
+            break
+        if ordered[i, 1] < ordered[i + 1, 1]:
+            lo = ordered[i, 1]
+            hi = ordered[i + 1, 1]
+        else:
+            lo = ordered[i + 1, 1]
+            hi = ordered[i, 1]
+        i += 2
+        while i < count and ordered[i, 0] == x:
+            if ordered[i, 1] < lo:
+                lo = ordered[i, 1]
+            elif ordered[i, 1] > hi:
+                hi = ordered[i, 1]
+            i += 1
+        column_x[used] = x
+        column_lo[used] = lo
+        column_hi[used] = hi
+        used += 1
+        fill += hi - lo + 1
+
+    cells = np.empty((count + fill, 2), dtype=np.int64)
+    cells[:count, :] = ordered
+    k = count
+    for c in range(used):
+        for y in range(column_lo[c], column_hi[c] + 1):
+            cells[k, 0] = column_x[c]
+            cells[k, 1] = y
+            k += 1
+    return cells

@@ -1,0 +1,182 @@
+"""The layer plugin interface: Layer, and CostmapLayer (a layer with its own grid).
+
+A layer takes part in the two-pass update of `LayeredCostmap.update_map`:
+first `update_bounds` grows the window that needs recomputing (in world
+metres), then `update_costs` writes the master grid inside that window (in
+cells). Layers meet ROS only through their host (see `host.py`).
+"""
+
+import numpy as np
+
+from . import cost_values
+from .costmap_2d import Costmap2D
+from .kernels import combine
+
+_NO_INFORMATION = cost_values.NO_INFORMATION
+
+
+class Layer:
+    """Base class of every costmap plugin.
+
+    After `initialize`, a layer has:
+      layered_costmap  the LayeredCostmap it belongs to
+      name             its full name, "<costmap>/<plugin>" as in the reference
+      host             a host whose namespace is the layer's private one
+                       (the reference's NodeHandle("~/" + name))
+      global_host      a host in the node's namespace (the reference's g_nh),
+                       used to resolve topic names such as "scan" or "/map"
+    """
+
+    def __init__(self):
+        self.layered_costmap = None
+        self.name = ""
+        self.host = None
+        self.global_host = None
+        self.current = False
+        self.enabled = False
+
+    # -- life cycle ------------------------------------------------------
+    def initialize(self, parent, name, host, global_host=None):
+        self.layered_costmap = parent
+        self.name = name
+        self.host = host
+        self.global_host = global_host if global_host is not None else host
+        self.on_initialize()
+
+    def on_initialize(self):
+        """Read parameters, subscribe. Called once from `initialize`."""
+
+    def activate(self):
+        """Restart after `deactivate` (e.g. resubscribe)."""
+
+    def deactivate(self):
+        """Stop publishers and subscribers."""
+
+    def reset(self):
+        """Forget what the layer knows."""
+
+    # -- the two passes ----------------------------------------------------
+    def update_bounds(self, robot_x, robot_y, robot_yaw, min_x, min_y, max_x, max_y):
+        """Grow the window (metres) this layer needs recomputed; return the
+        new (min_x, min_y, max_x, max_y). A layer may only grow it."""
+        return min_x, min_y, max_x, max_y
+
+    def update_costs(self, master_grid, min_i, min_j, max_i, max_j):
+        """Write the master grid in the cell window [min_i, max_i) x [min_j, max_j)."""
+
+    # -- notifications -----------------------------------------------------
+    def match_size(self):
+        """The master grid changed size, resolution or origin."""
+
+    def on_footprint_changed(self):
+        """The LayeredCostmap's footprint changed."""
+
+    # -- state -----------------------------------------------------------
+    def is_current(self):
+        return self.current
+
+    def is_enabled(self):
+        return self.enabled
+
+    def get_name(self):
+        return self.name
+
+    def get_footprint(self):
+        return self.layered_costmap.get_footprint()
+
+
+class CostmapLayer(Layer, Costmap2D):
+    """A layer that keeps its own grid, the size of the master grid, and
+    merges it into the master with one of the update_with_* rules."""
+
+    def __init__(self):
+        Layer.__init__(self)
+        Costmap2D.__init__(self)
+        self.has_extra_bounds = False
+        self.extra_min_x = 1e6
+        self.extra_max_x = -1e6
+        self.extra_min_y = 1e6
+        self.extra_max_y = -1e6
+
+    def is_discretized(self):
+        return True
+
+    def match_size(self):
+        master = self.layered_costmap.get_costmap()
+        self.resize_map(
+            master.size_x, master.size_y, master.resolution, master.origin_x, master.origin_y
+        )
+
+    # -- bounds helpers ----------------------------------------------------
+    @staticmethod
+    def touch(x, y, min_x, min_y, max_x, max_y):
+        """Grow the bounds to include the point (x, y); returns the new bounds."""
+        return min(x, min_x), min(y, min_y), max(x, max_x), max(y, max_y)
+
+    def add_extra_bounds(self, mx0, my0, mx1, my1):
+        """Ask for an extra window (metres) to be recomputed at the next cycle,
+        e.g. after a map update arrived between cycles."""
+        self.extra_min_x = min(mx0, self.extra_min_x)
+        self.extra_max_x = max(mx1, self.extra_max_x)
+        self.extra_min_y = min(my0, self.extra_min_y)
+        self.extra_max_y = max(my1, self.extra_max_y)
+        self.has_extra_bounds = True
+
+    def use_extra_bounds(self, min_x, min_y, max_x, max_y):
+        """Fold the pending extra window into the bounds and forget it."""
+        if not self.has_extra_bounds:
+            return min_x, min_y, max_x, max_y
+        out = (
+            min(self.extra_min_x, min_x),
+            min(self.extra_min_y, min_y),
+            max(self.extra_max_x, max_x),
+            max(self.extra_max_y, max_y),
+        )
+        self.extra_min_x = 1e6
+        self.extra_min_y = 1e6
+        self.extra_max_x = -1e6
+        self.extra_max_y = -1e6
+        self.has_extra_bounds = False
+        return out
+
+    # -- combination rules ---------------------------------------------------
+    def _combine(self, kernel, master_grid, min_i, min_j, max_i, max_j):
+        if not self.enabled:
+            return
+        min_i, min_j = max(0, int(min_i)), max(0, int(min_j))
+        max_i = min(int(max_i), master_grid.size_x, self.size_x)
+        max_j = min(int(max_j), master_grid.size_y, self.size_y)
+        if max_i <= min_i or max_j <= min_j:
+            return
+        kernel(master_grid.get_char_map(), self.get_char_map(), master_grid.size_x, min_i, min_j, max_i, max_j)
+
+    def update_with_max(self, master_grid, min_i, min_j, max_i, max_j):
+        """Keep the larger cost; the layer's unknown cells leave the master alone,
+        and a master unknown cell takes any known layer cost."""
+        self._combine(combine.update_with_max, master_grid, min_i, min_j, max_i, max_j)
+
+    def update_with_true_overwrite(self, master_grid, min_i, min_j, max_i, max_j):
+        """Copy the layer over the master, unknown cells included."""
+        self._combine(combine.update_with_true_overwrite, master_grid, min_i, min_j, max_i, max_j)
+
+    def update_with_overwrite(self, master_grid, min_i, min_j, max_i, max_j):
+        """Copy the layer's known cells over the master."""
+        self._combine(combine.update_with_overwrite, master_grid, min_i, min_j, max_i, max_j)
+
+    def update_with_addition(self, master_grid, min_i, min_j, max_i, max_j):
+        """Add the layer's known costs to the master, saturating at
+        INSCRIBED_INFLATED_OBSTACLE - 1."""
+        self._combine(combine.update_with_addition, master_grid, min_i, min_j, max_i, max_j)
+
+    def clear_area(self, start_x, start_y, end_x, end_y, invert_area=False):
+        """Set to NO_INFORMATION every cell outside the open window (start, end)
+        — or, with invert_area, every cell strictly inside it — as the
+        reference does (it skips a cell when inside != invert_area)."""
+        grid = self.costmap
+        cols = np.arange(self.size_x)
+        rows = np.arange(self.size_y)
+        xs = (start_x < cols) & (cols < end_x)
+        ys = (start_y < rows) & (rows < end_y)
+        inside = ys[:, None] & xs[None, :]
+        # The reference skips the cells for which (inside != invert) holds.
+        grid[inside == bool(invert_area)] = _NO_INFORMATION

@@ -1,0 +1,1 @@
+"""Costmap layers: static, obstacle, voxel, inflation (no ROS imports)."""

@@ -1,0 +1,320 @@
+"""InflationLayer: spreads decaying cost around the master grid's lethal cells.
+
+Behaviour follows costmap_2d::InflationLayer (noetic) rule for rule:
+
+* parameters (InflationPlugin.cfg, read from the layer's namespace at
+  start-up and then through `reconfigure`): enabled (True),
+  cost_scaling_factor (10.0, 1/m), inflation_radius (0.55 m),
+  inflate_unknown (False);
+* cost of a cell d cells from a lethal cell: LETHAL at 0, INSCRIBED while
+  d * resolution <= inscribed radius (of the footprint), else
+  int(252 * exp(-factor * (d * resolution - inscribed))); nothing beyond the
+  cell inflation radius ceil(inflation_radius / resolution);
+* the bounds pass grows the window by the inflation radius and unions the
+  previous cycle's window; after a parameter or footprint change it asks
+  for the whole map (+-FLT_MAX, as the reference does);
+* the cost pass seeds with the lethal cells of the window grown by the
+  cell radius and writes max(old, cost); an unknown cell takes the cost
+  only if it is >= INSCRIBED (or > FREE_SPACE with inflate_unknown).
+
+Propagation, parameter `inflation_mode` (this package's own, default
+"reference"):
+
+* "reference": the reference's wavefront, in its exact order (see
+  `kernels/inflation.py`): the published costs are the reference's.
+* "distance_transform": every cell within the radius of a seed gets the
+  cost of its *nearest* seed (exact Euclidean distance transform, parallel).
+  The reference instead gives a cell the cost of whichever seed's 4-connected
+  wavefront claims it first; the wavefront of a seed also passes through
+  cells that another seed is nearer to, and a claimed cell stops the others.
+  So the two differ where that first claimant is not the nearest seed, and
+  where a cell within the radius of a seed is never reached because every
+  path to it was claimed by seeds too far from it (the reference leaves such
+  a cell as it was). Smallest case found (4x4 grid, resolution 1, radius 3
+  cells, inscribed radius 0, factor 1; test_distance_transform_differs_from_reference):
+  lethal cells (1, 0), (2, 1), (3, 3). Cell (0, 3) is nearest to (2, 1)
+  (distance sqrt(8)), but its two neighbours (0, 2) and (1, 3) are claimed
+  first by (1, 0) and (3, 3); the wavefront reaches (0, 3) from (3, 3) at
+  distance 3, so the reference writes 12 where the transform writes 14.
+  Where each cell's first claimant is its nearest seed (a single obstacle,
+  or obstacles more than twice the radius apart) the two modes agree.
+"""
+
+import math
+import threading
+
+import numpy as np
+
+from ..kernels import inflation as kernels
+from ..layer import Layer
+
+# std::numeric_limits<float>::max(), which the reference uses for "everything".
+FLT_MAX = 3.4028234663852886e38
+
+MODES = ("reference", "distance_transform")
+
+# InflationPlugin.cfg: name -> (default, min, max); None for bools.
+_CONFIG = {
+    "enabled": (True, None, None),
+    "cost_scaling_factor": (10.0, 0.0, 100.0),
+    "inflation_radius": (0.55, 0.0, 50.0),
+    "inflate_unknown": (False, None, None),
+}
+
+# numba's default "workqueue" threading layer must not run two parallel
+# kernels at once (two costmaps in two threads): serialise the parallel one.
+_PARALLEL_KERNEL_LOCK = threading.Lock()
+
+_INITIAL_POOL_CHUNKS = 64
+
+
+class InflationLayer(Layer):
+    """costmap_2d::InflationLayer.
+
+    Private parameters (the layer's namespace): enabled, cost_scaling_factor,
+    inflation_radius, inflate_unknown (InflationPlugin.cfg, defaults above)
+    and inflation_mode ("reference" | "distance_transform").
+    """
+
+    def __init__(self):
+        super().__init__()
+        self.resolution = 0.0
+        self.inflation_radius = 0.0
+        self.inscribed_radius = 0.0
+        self.weight = 0.0
+        self.inflate_unknown = False
+        self.inflation_mode = "reference"
+        self.cell_inflation_radius = 0
+        self.cached_cell_inflation_radius = 0
+        self.cached_distances = None  # float64 (r+2, r+2), cells
+        self.cached_costs = None  # uint8 (r+2, r+2)
+        self.last_min_x = -FLT_MAX
+        self.last_min_y = -FLT_MAX
+        self.last_max_x = FLT_MAX
+        self.last_max_y = FLT_MAX
+        self.need_reinflation = False
+        self.inflation_access = threading.RLock()
+        self._config = None
+        self._seen = None
+        self._bin_table = None
+        self._n_bins = 0
+        self._pool = None
+
+    # -- life cycle ------------------------------------------------------------
+    def on_initialize(self):
+        with self.inflation_access:
+            self.current = True
+            self._seen = None
+            self.need_reinflation = False
+            if self._config is None:
+                # The reference's dynamic_reconfigure server reads the
+                # parameters (clamped to the cfg's ranges) and calls
+                # reconfigureCB at once; a reset reuses the server's config.
+                config = {name: _read_config_param(self.host, name, spec) for name, spec in _CONFIG.items()}
+                config["inflation_mode"] = self._read_mode()
+            else:
+                config = dict(self._config)
+            self.reconfigure(config)
+        self.match_size()
+
+    def _read_mode(self):
+        mode = self.host.param("inflation_mode", "reference") if self.host is not None else "reference"
+        if mode not in MODES:
+            if self.host is not None:
+                self.host.error(
+                    "InflationLayer %s: parameter inflation_mode is %r; expected one of %s. Using 'reference'."
+                    % (self.name, mode, ", ".join(repr(m) for m in MODES))
+                )
+            mode = "reference"
+        return mode
+
+    def reconfigure(self, config):
+        """dynamic_reconfigure callback: `config` holds InflationPlugin.cfg's
+        fields (missing ones keep their current value) and optionally
+        inflation_mode. New radius/factor: new caches and a full
+        re-inflation; a change of enabled / inflate_unknown / mode: a full
+        re-inflation."""
+        current = self._config or {}
+        merged = dict(current)
+        merged.update(config)
+        inflation_radius = float(merged.get("inflation_radius", self.inflation_radius))
+        cost_scaling_factor = float(merged.get("cost_scaling_factor", self.weight))
+        enabled = bool(merged.get("enabled", self.enabled))
+        inflate_unknown = bool(merged.get("inflate_unknown", self.inflate_unknown))
+        mode = merged.get("inflation_mode", self.inflation_mode)
+        if mode not in MODES:
+            raise ValueError("inflation_mode must be one of %s, not %r" % (MODES, mode))
+        self._config = merged
+
+        self.set_inflation_parameters(inflation_radius, cost_scaling_factor)
+        if self.enabled != enabled or self.inflate_unknown != inflate_unknown:
+            self.enabled = enabled
+            self.inflate_unknown = inflate_unknown
+            self.need_reinflation = True
+        if mode != self.inflation_mode:
+            self.inflation_mode = mode
+            self.need_reinflation = True
+
+    def reset(self):
+        self.on_initialize()
+
+    def is_discretized(self):
+        return True
+
+    # -- geometry and caches -----------------------------------------------------
+    def cell_distance(self, world_dist):
+        """World distance (m) -> whole cells, as the master grid's cellDistance."""
+        return int(self.layered_costmap.get_costmap().cell_distance(world_dist))
+
+    def match_size(self):
+        with self.inflation_access:
+            costmap = self.layered_costmap.get_costmap()
+            self.resolution = float(costmap.resolution)
+            self.cell_inflation_radius = self.cell_distance(self.inflation_radius)
+            self.compute_caches()
+            self._seen = np.zeros(int(costmap.size_x) * int(costmap.size_y), dtype=np.uint8)
+
+    def on_footprint_changed(self):
+        self.inscribed_radius = float(self.layered_costmap.get_inscribed_radius())
+        self.cell_inflation_radius = self.cell_distance(self.inflation_radius)
+        self.compute_caches()
+        self.need_reinflation = True
+        if self.host is not None:
+            self.host.debug(
+                "InflationLayer::onFootprintChanged(): num footprint points: %d, inscribed_radius_ = %.3f,"
+                " inflation_radius_ = %.3f"
+                % (len(self.layered_costmap.get_footprint()), self.inscribed_radius, self.inflation_radius)
+            )
+
+    def set_inflation_parameters(self, inflation_radius, cost_scaling_factor):
+        """Change the radius (m) and cost_scaling_factor (1/m); on a change,
+        recompute the caches and ask for a full re-inflation."""
+        inflation_radius = float(inflation_radius)
+        cost_scaling_factor = float(cost_scaling_factor)
+        if self.weight != cost_scaling_factor or self.inflation_radius != inflation_radius:
+            with self.inflation_access:
+                self.inflation_radius = inflation_radius
+                self.cell_inflation_radius = self.cell_distance(inflation_radius)
+                self.weight = cost_scaling_factor
+                self.need_reinflation = True
+                self.compute_caches()
+
+    def compute_caches(self):
+        """Distance table hypot(i, j) and cost table for 0 <= i, j <= r + 1.
+
+        The cost table uses the resolution and inscribed radius known now,
+        which — as in the reference — may lag behind a pending match_size or
+        on_footprint_changed that recomputes it.
+        """
+        r = self.cell_inflation_radius
+        if r == 0:
+            return
+        if r != self.cached_cell_inflation_radius or self.cached_distances is None:
+            self.cached_distances = kernels.build_distance_table(r)
+            self._bin_table, bin_distances = kernels.build_bin_table(self.cached_distances, r)
+            self._n_bins = int(bin_distances.size)
+            self.cached_cell_inflation_radius = r
+        self.cached_costs = kernels.build_cost_table(
+            self.cached_distances, float(self.resolution), float(self.inscribed_radius), float(self.weight)
+        )
+
+    def compute_cost(self, distance):
+        """Cost (int 0..254) of a cell `distance` cells (float) from a lethal cell."""
+        return int(
+            kernels.compute_cost(float(distance), float(self.resolution), float(self.inscribed_radius), float(self.weight))
+        )
+
+    def distance_lookup(self, mx, my, src_x, src_y):
+        """Cached hypot(|mx - src_x|, |my - src_y|) in cells (within r + 1)."""
+        return float(self.cached_distances[abs(int(mx) - int(src_x)), abs(int(my) - int(src_y))])
+
+    def cost_lookup(self, mx, my, src_x, src_y):
+        """Cached cost of cell (mx, my) inflated from (src_x, src_y) (within r + 1)."""
+        return int(self.cached_costs[abs(int(mx) - int(src_x)), abs(int(my) - int(src_y))])
+
+    # -- the two passes --------------------------------------------------------------
+    def update_bounds(self, robot_x, robot_y, robot_yaw, min_x, min_y, max_x, max_y):
+        if self.need_reinflation:
+            self.last_min_x, self.last_min_y = min_x, min_y
+            self.last_max_x, self.last_max_y = max_x, max_y
+            # The reference uses float's max rather than double's: the
+            # costmap's world-to-map clamping copes with that one.
+            self.need_reinflation = False
+            return -FLT_MAX, -FLT_MAX, FLT_MAX, FLT_MAX
+        previous = (self.last_min_x, self.last_min_y, self.last_max_x, self.last_max_y)
+        self.last_min_x, self.last_min_y = min_x, min_y
+        self.last_max_x, self.last_max_y = max_x, max_y
+        radius = self.inflation_radius
+        return (
+            min(previous[0], min_x) - radius,
+            min(previous[1], min_y) - radius,
+            max(previous[2], max_x) + radius,
+            max(previous[3], max_y) + radius,
+        )
+
+    def update_costs(self, master_grid, min_i, min_j, max_i, max_j):
+        with self.inflation_access:
+            r = self.cell_inflation_radius
+            if r == 0:
+                return
+            master = master_grid.get_char_map()
+            size_x = int(master_grid.size_x)
+            size_y = int(master_grid.size_y)
+            if master.dtype != np.uint8 or master.ndim != 1 or master.size != size_x * size_y:
+                raise ValueError(
+                    "InflationLayer.update_costs: the master grid's char map must be flat uint8 of %d cells, got %s %s"
+                    % (size_x * size_y, master.dtype, master.shape)
+                )
+            if self.cached_costs is None or self.cached_distances.shape[0] != r + 2:
+                self.compute_caches()
+
+            # Cells up to the radius outside the window can change costs inside it.
+            min_i = max(0, int(min_i) - r)
+            min_j = max(0, int(min_j) - r)
+            max_i = min(size_x, int(max_i) + r)
+            max_j = min(size_y, int(max_j) + r)
+
+            if self.inflation_mode == "distance_transform":
+                with _PARALLEL_KERNEL_LOCK:
+                    kernels.inflate_distance_transform(
+                        master, size_x, size_y, min_i, min_j, max_i, max_j, r,
+                        self._bin_table, self.cached_costs, bool(self.inflate_unknown),
+                    )
+                return
+
+            n_cells = size_x * size_y
+            if self._seen is None:
+                self._warn("InflationLayer::updateCosts(): seen_ array is NULL")
+                self._seen = np.zeros(n_cells, dtype=np.uint8)
+            elif self._seen.size != n_cells:
+                self._warn("InflationLayer::updateCosts(): seen_ array size is wrong")
+                self._seen = np.zeros(n_cells, dtype=np.uint8)
+            if self._pool is None:
+                self._pool = kernels.new_chunk_pool(_INITIAL_POOL_CHUNKS)
+            self._pool = kernels.inflate_reference(
+                master, size_x, size_y, min_i, min_j, max_i, max_j, r,
+                self._bin_table, self.cached_costs, self._n_bins, bool(self.inflate_unknown), self._seen,
+                *self._pool,
+            )
+
+    def _warn(self, text):
+        if self.host is not None:
+            self.host.warn(text)
+
+
+def _read_config_param(host, name, spec):
+    """One InflationPlugin.cfg field from the host, as dynamic_reconfigure
+    reads it: a value of the wrong type keeps the default (an int is fine for
+    a double), and doubles are clamped to the cfg's range."""
+    default, low, high = spec
+    if host is None:
+        return default
+    value = host.param(name, default)
+    if isinstance(default, bool):
+        return value if isinstance(value, (bool, np.bool_)) else default
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        return default
+    value = float(value)
+    if math.isnan(value):
+        return default
+    return min(max(value, low), high)

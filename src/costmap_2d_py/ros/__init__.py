@@ -1,0 +1,1 @@
+"""The ROS shell: everything that imports rospy, tf2_ros or message modules."""

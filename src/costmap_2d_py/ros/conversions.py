@@ -1,0 +1,361 @@
+"""Messages <-> numpy for the ROS shell: occupancy grids and updates, footprints, voxel grids, poses.
+
+The one place where ROS message classes meet numpy arrays (ros_numpy's
+idea). Grids and voxel data use rospy.numpy_msg classes: their array fields
+are numpy arrays, serialized with one buffer write instead of genpy's
+element-by-element struct packing (seconds for a 4000 x 4000 grid), and
+deserialized with np.frombuffer (a read-only view of the received bytes).
+
+Stamps: float seconds (the host clock) or anything with secs/nsecs.
+"""
+
+import math
+import os
+
+import genpy
+import numpy as np
+from geometry_msgs.msg import Point32, PolygonStamped
+from map_msgs.msg import OccupancyGridUpdate
+from nav_msgs.msg import OccupancyGrid
+from rospy.numpy_msg import numpy_msg
+from std_msgs.msg import Header
+
+from .. import maps
+
+NumpyOccupancyGrid = numpy_msg(OccupancyGrid)
+NumpyOccupancyGridUpdate = numpy_msg(OccupancyGridUpdate)
+
+_NS_PER_S = 1000000000
+
+
+# --------------------------------------------------------------------------
+# Stamps and headers
+
+
+def to_time(stamp):
+    """Float seconds (rounded to the nearest nanosecond) or a Time-like -> genpy.Time."""
+    if hasattr(stamp, "secs") and hasattr(stamp, "nsecs"):
+        return genpy.Time(int(stamp.secs), int(stamp.nsecs))
+    seconds = float(stamp)
+    if not math.isfinite(seconds) or seconds < 0.0:
+        raise ValueError("a message stamp must be finite and >= 0 seconds, got %r" % (stamp,))
+    whole = math.floor(seconds)
+    nsecs = int(round((seconds - whole) * _NS_PER_S))
+    if nsecs == _NS_PER_S:
+        whole, nsecs = whole + 1, 0
+    return genpy.Time(int(whole), nsecs)
+
+
+def to_sec(stamp):
+    """A Time-like or float seconds -> float seconds."""
+    if hasattr(stamp, "secs") and hasattr(stamp, "nsecs"):
+        return stamp.secs + stamp.nsecs * 1e-9
+    return float(stamp)
+
+
+def make_header(frame_id, stamp, seq=0):
+    return Header(seq=seq, stamp=to_time(stamp), frame_id=frame_id)
+
+
+def _header_from(light):
+    header = light.header
+    return make_header(header.frame_id, header.stamp, getattr(header, "seq", 0))
+
+
+# --------------------------------------------------------------------------
+# Occupancy grids
+
+
+def _int8_flat(data, size, what):
+    flat = np.ascontiguousarray(data, dtype=np.int8).reshape(-1)
+    if flat.size != size:
+        raise ValueError("%s: %d values for a %d-cell grid" % (what, flat.size, size))
+    return flat
+
+
+def array_to_occupancy_grid(data, resolution, origin_x, origin_y, frame_id="", stamp=0.0, origin_z=0.0):
+    """An occupancy array -> numpy_msg(nav_msgs/OccupancyGrid).
+
+    data: (height, width) int8, row 0 at the origin (not copied when it is
+    already a C-contiguous int8 array); resolution: metres per cell; origin:
+    the world position (metres) of the corner of cell (0, 0); orientation
+    is the identity.
+    """
+    data = np.asarray(data)
+    if data.ndim != 2:
+        raise ValueError("array_to_occupancy_grid takes a (height, width) array, got shape %s" % (data.shape,))
+    height, width = data.shape
+    msg = NumpyOccupancyGrid()
+    msg.header = make_header(frame_id, stamp)
+    msg.info.resolution = float(resolution)
+    msg.info.width = int(width)
+    msg.info.height = int(height)
+    msg.info.origin.position.x = float(origin_x)
+    msg.info.origin.position.y = float(origin_y)
+    msg.info.origin.position.z = float(origin_z)
+    msg.info.origin.orientation.w = 1.0
+    msg.data = _int8_flat(data, width * height, "data")
+    return msg
+
+
+def occupancy_grid_to_array(msg):
+    """nav_msgs/OccupancyGrid (numpy_msg or plain) -> (height, width) int8,
+    a view of the message's data when it is already int8 (maps.MapDataError
+    when the size does not match)."""
+    return maps.grid_data_to_array(msg.data, msg.info.width, msg.info.height)
+
+
+def grid_to_message(grid):
+    """A publisher light OccupancyGrid (publisher.make_occupancy_grid) -> numpy_msg(OccupancyGrid)."""
+    info = grid.info
+    msg = NumpyOccupancyGrid()
+    msg.header = _header_from(grid)
+    msg.info.map_load_time = to_time(info.map_load_time)
+    msg.info.resolution = info.resolution
+    msg.info.width = int(info.width)
+    msg.info.height = int(info.height)
+    position, orientation = info.origin.position, info.origin.orientation
+    msg.info.origin.position.x = position.x
+    msg.info.origin.position.y = position.y
+    msg.info.origin.position.z = position.z
+    msg.info.origin.orientation.x = orientation.x
+    msg.info.origin.orientation.y = orientation.y
+    msg.info.origin.orientation.z = orientation.z
+    msg.info.origin.orientation.w = orientation.w
+    msg.data = _int8_flat(grid.data, msg.info.width * msg.info.height, "OccupancyGrid.data")
+    return msg
+
+
+def occupancy_grid_update(x, y, data, frame_id="", stamp=0.0):
+    """The window (height, width) int8 `data` whose first cell is (x, y) ->
+    numpy_msg(map_msgs/OccupancyGridUpdate)."""
+    data = np.asarray(data)
+    if data.ndim != 2:
+        raise ValueError("occupancy_grid_update takes a (height, width) array, got shape %s" % (data.shape,))
+    height, width = data.shape
+    msg = NumpyOccupancyGridUpdate()
+    msg.header = make_header(frame_id, stamp)
+    msg.x, msg.y = int(x), int(y)
+    msg.width, msg.height = int(width), int(height)
+    msg.data = _int8_flat(data, width * height, "data")
+    return msg
+
+
+def update_to_message(update):
+    """A publisher light update (publisher.make_occupancy_grid_update) -> numpy_msg(OccupancyGridUpdate)."""
+    msg = NumpyOccupancyGridUpdate()
+    msg.header = _header_from(update)
+    msg.x, msg.y = int(update.x), int(update.y)
+    msg.width, msg.height = int(update.width), int(update.height)
+    msg.data = _int8_flat(update.data, msg.width * msg.height, "OccupancyGridUpdate.data")
+    return msg
+
+
+def occupancy_grid_update_to_array(msg):
+    """map_msgs/OccupancyGridUpdate -> (x, y, (height, width) int8 window)."""
+    return int(msg.x), int(msg.y), maps.grid_data_to_array(msg.data, msg.width, msg.height)
+
+
+# --------------------------------------------------------------------------
+# Points, polygons, footprints
+
+
+def _points_array(points):
+    points = np.asarray(points, dtype=np.float64)
+    if points.ndim != 2 or points.shape[1] not in (2, 3):
+        raise ValueError("points must be an (N, 2) or (N, 3) array, got shape %s" % (points.shape,))
+    if points.shape[1] == 2:
+        points = np.hstack([points, np.zeros((points.shape[0], 1))])
+    return points
+
+
+def points_to_point32_list(points):
+    """(N, 2) or (N, 3) metres -> [geometry_msgs/Point32] (z = 0 for (N, 2))."""
+    # Point32 objects are built one by one: genpy has no array form of them,
+    # and a footprint has a handful of vertices.
+    return [Point32(x, y, z) for x, y, z in _points_array(points).tolist()]
+
+
+def point32_list_to_array(points):
+    """[Point32-like] (or a Polygon's .points) -> (N, 2) float64 x, y (z dropped,
+    as costmap_2d's toPointVector keeps it only in 3D points the 2D code ignores)."""
+    return np.array([(p.x, p.y) for p in points], dtype=np.float64).reshape(-1, 2)
+
+
+def polygon_to_array(polygon):
+    """geometry_msgs/Polygon (or PolygonStamped) -> (N, 2) float64 footprint."""
+    polygon = getattr(polygon, "polygon", polygon)
+    return point32_list_to_array(polygon.points)
+
+
+def polygon_stamped(points, frame_id="", stamp=0.0):
+    """A polygon / footprint, (N, 2) or (N, 3) metres -> geometry_msgs/PolygonStamped."""
+    msg = PolygonStamped()
+    msg.header = make_header(frame_id, stamp)
+    msg.polygon.points = points_to_point32_list(points)
+    return msg
+
+
+footprint_to_polygon_stamped = polygon_stamped
+
+
+# --------------------------------------------------------------------------
+# Poses
+
+
+def quaternion_to_yaw(x, y, z, w):
+    """tf2::getYaw of a quaternion (radians), including its gimbal-lock branches."""
+    sqx, sqy, sqz, sqw = x * x, y * y, z * z, w * w
+    sarg = -2.0 * (x * z - w * y) / (sqx + sqy + sqz + sqw)
+    if sarg <= -0.99999:
+        return -2.0 * math.atan2(y, x)
+    if sarg >= 0.99999:
+        return 2.0 * math.atan2(y, x)
+    return math.atan2(2.0 * (x * y + w * z), sqw + sqx - sqy - sqz)
+
+
+def pose_stamped_to_xy_yaw(msg):
+    """geometry_msgs/PoseStamped (or Pose) -> (x, y, yaw): metres, radians (tf2::getYaw)."""
+    pose = getattr(msg, "pose", msg)
+    q = pose.orientation
+    return pose.position.x, pose.position.y, quaternion_to_yaw(q.x, q.y, q.z, q.w)
+
+
+# --------------------------------------------------------------------------
+# Voxel grids
+
+
+def _msg_dir_candidates():
+    here = os.path.dirname(os.path.abspath(__file__))
+    yield os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(here))), "msg")
+    try:
+        import rospkg
+
+        yield os.path.join(rospkg.RosPack().get_path("costmap_2d_py"), "msg")
+    except Exception:  # rospkg missing or package unknown
+        pass
+
+
+_voxel_grid_class = None
+
+
+def voxel_grid_class():
+    """The costmap_2d_py/VoxelGrid message class, as numpy_msg.
+
+    The generated module (costmap_2d_py.msg) exists once the package is
+    built; before that (a source checkout used offline) the class is
+    generated at run time from msg/VoxelGrid.msg with genpy, which gives the
+    same definition and md5sum.
+    """
+    global _voxel_grid_class
+    if _voxel_grid_class is None:
+        try:
+            from costmap_2d_py.msg import VoxelGrid
+        except ImportError:
+            VoxelGrid = _generate_voxel_grid_class()
+        _voxel_grid_class = numpy_msg(VoxelGrid)
+    return _voxel_grid_class
+
+
+def _generate_voxel_grid_class():
+    import genmsg
+    import genmsg.msg_loader
+    import genpy.dynamic
+
+    for msg_dir in _msg_dir_candidates():
+        path = os.path.join(msg_dir, "VoxelGrid.msg")
+        if os.path.isfile(path):
+            break
+    else:
+        raise ImportError("costmap_2d_py.msg is not built and msg/VoxelGrid.msg was not found")
+    context = genmsg.MsgContext.create_default()
+    search_path = {"costmap_2d_py": [os.path.dirname(path)]}
+    for package in ("std_msgs", "geometry_msgs"):
+        # the installed .msg files live in <prefix>/share/<package>/msg
+        for base in _share_dirs(package):
+            if os.path.isdir(base):
+                search_path[package] = [base]
+                break
+    spec = genmsg.msg_loader.load_msg_by_type(context, "costmap_2d_py/VoxelGrid", search_path)
+    genmsg.msg_loader.load_depends(context, spec, search_path)
+    full_text = genmsg.compute_full_text(context, spec)
+    return genpy.dynamic.generate_dynamic("costmap_2d_py/VoxelGrid", full_text)["costmap_2d_py/VoxelGrid"]
+
+
+def _share_dirs(package):
+    try:
+        import rospkg
+
+        yield os.path.join(rospkg.RosPack().get_path(package), "msg")
+    except Exception:
+        pass
+    yield os.path.join("/usr/share", package, "msg")
+    yield os.path.join("/opt/ros/noetic/share", package, "msg")
+
+
+def _field(source, key, default=None):
+    if isinstance(source, dict):
+        return source.get(key, default)
+    return getattr(source, key, default)
+
+
+def _xyz(value, what):
+    if value is None:
+        return 0.0, 0.0, 0.0
+    if isinstance(value, dict):
+        return float(value["x"]), float(value["y"]), float(value["z"])
+    if hasattr(value, "x"):
+        return float(value.x), float(value.y), float(value.z)
+    triple = tuple(float(v) for v in value)
+    if len(triple) != 3:
+        raise ValueError("%s must have x, y, z, got %r" % (what, value))
+    return triple
+
+
+def voxel_grid_message(voxel_grid):
+    """A voxel grid description -> costmap_2d_py/VoxelGrid (numpy_msg).
+
+    voxel_grid: a dict (or object) with
+      frame_id, stamp        (or header.frame_id / header.stamp)
+      data                   uint32 (size_x * size_y,) or (size_y, size_x): one bit per z cell
+      origin                 (x, y, z) metres, the corner of voxel (0, 0, 0)
+      resolutions            (x, y, z) metres per voxel
+      size_x, size_y, size_z cells
+    """
+    header = _field(voxel_grid, "header")
+    frame_id = _field(header, "frame_id") if header is not None else _field(voxel_grid, "frame_id", "")
+    stamp = _field(header, "stamp") if header is not None else _field(voxel_grid, "stamp", 0.0)
+    size_x, size_y, size_z = (int(_field(voxel_grid, k)) for k in ("size_x", "size_y", "size_z"))
+    data = np.ascontiguousarray(_field(voxel_grid, "data"), dtype=np.uint32).reshape(-1)
+    if data.size != size_x * size_y:
+        raise ValueError("VoxelGrid.data: %d columns for a %d x %d grid" % (data.size, size_x, size_y))
+    msg = voxel_grid_class()()
+    msg.header = make_header(frame_id or "", stamp if stamp is not None else 0.0)
+    msg.data = data
+    msg.origin.x, msg.origin.y, msg.origin.z = _xyz(_field(voxel_grid, "origin"), "origin")
+    msg.resolutions.x, msg.resolutions.y, msg.resolutions.z = _xyz(_field(voxel_grid, "resolutions"), "resolutions")
+    msg.size_x, msg.size_y, msg.size_z = size_x, size_y, size_z
+    return msg
+
+
+# --------------------------------------------------------------------------
+# The publisher's light messages -> real ones
+
+
+_TO_MESSAGE = {
+    "nav_msgs/OccupancyGrid": grid_to_message,
+    "map_msgs/OccupancyGridUpdate": update_to_message,
+    "costmap_2d_py/VoxelGrid": voxel_grid_message,
+}
+
+
+def to_message(type_name, light):
+    """Convert a light message of `type_name` to the ROS message (the
+    `convert` hook of Costmap2DPublisher); real messages pass through."""
+    if isinstance(light, genpy.Message):
+        return light
+    try:
+        converter = _TO_MESSAGE[type_name]
+    except KeyError:
+        raise ValueError("no conversion to %s (known: %s)" % (type_name, ", ".join(sorted(_TO_MESSAGE)))) from None
+    return converter(light)

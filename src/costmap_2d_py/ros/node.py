@@ -1,0 +1,107 @@
+"""The costmap node (`rosrun costmap_2d_py node`): costmap_2d_node's drop-in replacement.
+
+    rosrun costmap_2d_py node [--costmaps NAME[,NAME...]] [ROS remappings]
+
+As costmap_2d_node, the node is named costmap_node and runs one costmap
+named "costmap": parameters under ~costmap/ (/costmap_node/costmap/...),
+topics ~costmap/costmap, ~costmap/costmap_updates, ~costmap/footprint.
+Several costmaps can share the process, and its one tf2 buffer:
+`--costmaps global_costmap,local_costmap` (or the private parameter
+~costmaps, a list or a comma-separated string) makes one Costmap2DROS per
+name, as move_base does with its two. The command line wins over the
+parameter.
+
+--help works without a ROS master: nothing talks to ROS before the
+arguments are parsed.
+"""
+
+import argparse
+import sys
+
+NODE_NAME = "costmap_node"
+DEFAULT_COSTMAPS = ("costmap",)
+
+
+def parse_costmap_names(value):
+    """A list, or a comma/space separated string, of costmap names -> list of
+    non-empty names; ValueError for anything else."""
+    if isinstance(value, str):
+        names = [part.strip() for part in value.replace(",", " ").split()]
+    elif isinstance(value, (list, tuple)):
+        if not all(isinstance(part, str) for part in value):
+            raise ValueError("costmap names must be strings, got %r" % (value,))
+        names = [part.strip() for part in value]
+    else:
+        raise ValueError("costmaps must be a list of names or a comma-separated string, got %r" % (value,))
+    names = [n for n in names if n]
+    for n in names:
+        if n.startswith("/") or n.startswith("~"):
+            raise ValueError("a costmap name is relative to the node (no leading / or ~): %r" % n)
+    if len(set(names)) != len(names):
+        raise ValueError("costmap names must be unique, got %r" % (names,))
+    return names
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(
+        prog="node",
+        description="costmap_2d_py node: a drop-in replacement for costmap_2d's costmap_2d_node. "
+                    "Runs one costmap named 'costmap' under ~costmap/ unless --costmaps says otherwise. "
+                    "ROS remappings (name:=value, __name:=...) are passed to rospy.",
+    )
+    parser.add_argument(
+        "--costmaps", metavar="NAMES", default=None,
+        help="comma-separated costmap names, e.g. global_costmap,local_costmap "
+             "(default: the private parameter ~costmaps, else 'costmap')",
+    )
+    return parser
+
+
+def main(argv=None):
+    argv = list(sys.argv if argv is None else argv)
+    # rospy's own arguments (remappings) are not ours to parse.
+    own_args = [a for a in argv[1:] if ":=" not in a]
+    args = build_parser().parse_args(own_args)
+
+    import rospy
+
+    from .costmap_2d_ros import Costmap2DROS
+    from .ros_host import RosHost
+
+    rospy.init_node(NODE_NAME, argv=argv)
+    host = RosHost()
+    try:
+        if args.costmaps is not None:
+            names = parse_costmap_names(args.costmaps)
+        else:
+            names = parse_costmap_names(host.get_param("costmaps", list(DEFAULT_COSTMAPS)))
+    except ValueError as exc:
+        rospy.logfatal("costmap_2d_py node: %s" % exc)
+        return 2
+    if not names:
+        rospy.logfatal("costmap_2d_py node: no costmap names given")
+        return 2
+
+    costmaps = []
+    try:
+        for name in names:
+            costmaps.append(Costmap2DROS(name, host))
+            if rospy.is_shutdown():
+                break
+    except Exception as exc:  # a bad plugin type, a bad footprint: the reference dies too
+        if rospy.is_shutdown():
+            return 0
+        rospy.logfatal("costmap_2d_py node: cannot start costmap %r: %s: %s"
+                       % (names[len(costmaps)], type(exc).__name__, exc))
+        for costmap in costmaps:
+            costmap.shutdown()
+        return 1
+
+    rospy.spin()
+    for costmap in costmaps:
+        costmap.shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,385 @@
+"""Plugin loader: pluginlib's ClassLoader for Python costmap layers (base class costmap_2d_py::Layer).
+
+Where the classes come from, as with pluginlib:
+  * every package that exports `<costmap_2d_py plugin="${prefix}/plugins.xml"/>`
+    and is the base package itself or depends on it directly (what
+    `rospack plugins --attrib=plugin costmap_2d_py` lists), found with rospkg,
+    or by running rospack when rospkg is not importable;
+  * this package's own plugins.xml, found next to the sources or in the
+    install share directory, so the built-in layers load with no ROS
+    environment at all;
+  * manifests given by hand: `ClassLoader(extra_manifests=[path, ...])`.
+
+A manifest is pluginlib's class_loader format: a <library> (or several in a
+<class_libraries>) of <class name="lookup::Name" type="python.module.Class"
+base_class_type="costmap_2d_py::Layer">. Only classes declared there can be
+loaded: a lookup name is resolved to its declared `type`, that one module is
+imported and the class must derive from costmap_2d_py.layer.Layer. Nothing is
+ever imported from a free-form parameter string.
+"""
+
+import importlib
+import logging
+import os
+import re
+import subprocess
+import xml.etree.ElementTree as ElementTree
+
+BASE_PACKAGE = "costmap_2d_py"
+BASE_CLASS = "costmap_2d_py::Layer"
+
+# A manifest is a few kB; anything far larger is not one.
+_MAX_MANIFEST_BYTES = 1 << 20
+_PYTHON_TYPE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)+$")
+_HERE = os.path.dirname(os.path.abspath(__file__))
+
+_logger = logging.getLogger(__name__)
+
+
+class PluginError(Exception):
+    """A plugin that cannot be found, loaded or created (pluginlib's
+    LibraryLoadException / CreateClassException)."""
+
+
+class ClassDescription:
+    """One <class> of a manifest."""
+
+    __slots__ = ("lookup_name", "type", "base_class_type", "package", "manifest_path", "library_path",
+                 "description")
+
+    def __init__(self, lookup_name, type_, base_class_type, package, manifest_path, library_path="",
+                 description=""):
+        self.lookup_name = lookup_name
+        self.type = type_
+        self.base_class_type = base_class_type
+        self.package = package
+        self.manifest_path = manifest_path
+        self.library_path = library_path
+        self.description = description
+
+    def __repr__(self):
+        return "ClassDescription(%r -> %r from %s)" % (self.lookup_name, self.type, self.manifest_path)
+
+
+# --------------------------------------------------------------------------
+# Manifests
+
+
+def _read_xml(path):
+    """Parse an XML file that must not carry a DTD (no entities, no external
+    references: a manifest never needs them). Returns the root element."""
+    with open(path, "rb") as handle:
+        raw = handle.read(_MAX_MANIFEST_BYTES + 1)
+    if len(raw) > _MAX_MANIFEST_BYTES:
+        raise PluginError("%s: larger than %d bytes, not a plugin manifest" % (path, _MAX_MANIFEST_BYTES))
+    if b"<!DOCTYPE" in raw or b"<!ENTITY" in raw:
+        raise PluginError("%s: a DOCTYPE or ENTITY declaration is not allowed in a plugin manifest" % path)
+    try:
+        return ElementTree.fromstring(raw)
+    except ElementTree.ParseError as exc:
+        raise PluginError("%s: not well-formed XML: %s" % (path, exc)) from None
+
+
+def parse_manifest(path, package=None, base_class=BASE_CLASS):
+    """The classes of base `base_class` declared in the manifest at `path`,
+    as [ClassDescription]; classes of other base classes are left out, as
+    pluginlib does. Raises PluginError for an unreadable or malformed file."""
+    try:
+        root = _read_xml(path)
+    except OSError as exc:
+        raise PluginError("cannot read plugin manifest %s: %s" % (path, exc)) from None
+    if root.tag == "class_libraries":
+        libraries = root.findall("library")
+    elif root.tag == "library":
+        libraries = [root]
+    else:
+        raise PluginError('%s: the root element must be "library" or "class_libraries", not "%s"'
+                          % (path, root.tag))
+    classes = []
+    for library in libraries:
+        for element in library.findall("class"):
+            type_ = element.get("type")
+            if not type_:
+                raise PluginError('%s: a <class> without a "type" attribute' % path)
+            if element.get("base_class_type") != base_class:
+                continue
+            description = element.findtext("description", default="").strip()
+            classes.append(ClassDescription(element.get("name") or type_, type_, base_class,
+                                            package or "", os.path.abspath(path),
+                                            library.get("path", ""), description))
+    return classes
+
+
+def _is_base_package_manifest(package_xml):
+    try:
+        root = _read_xml(package_xml)
+    except (OSError, PluginError):
+        return False
+    return root.tag == "package" and (root.findtext("name") or "").strip() == BASE_PACKAGE
+
+
+def own_manifest_path():
+    """This package's plugins.xml: at the root of the source tree this module
+    was imported from, else in <prefix>/share/costmap_2d_py of the install
+    space it was imported from, else where rospkg finds the package. None
+    when there is none."""
+    # source tree (and catkin devel space, whose modules are the sources):
+    # <repo>/src/costmap_2d_py/ros/plugin_loader.py
+    repo = os.path.dirname(os.path.dirname(os.path.dirname(_HERE)))
+    candidate = os.path.join(repo, "plugins.xml")
+    if os.path.isfile(candidate) and _is_base_package_manifest(os.path.join(repo, "package.xml")):
+        return candidate
+    # install space: <prefix>/lib/python3/dist-packages/costmap_2d_py/ros
+    directory = _HERE
+    for _ in range(6):
+        directory = os.path.dirname(directory)
+        candidate = os.path.join(directory, "share", BASE_PACKAGE, "plugins.xml")
+        if os.path.isfile(candidate):
+            return candidate
+    try:
+        import rospkg
+
+        candidate = os.path.join(rospkg.RosPack().get_path(BASE_PACKAGE), "plugins.xml")
+        if os.path.isfile(candidate):
+            return candidate
+    except Exception:  # rospkg missing or package unknown: no manifest from there
+        pass
+    return None
+
+
+# --------------------------------------------------------------------------
+# Exporters
+
+
+def _package_xml_exports(package_xml, package, attrib):
+    """(direct dependency names, [attribute values]) of a package.xml, via catkin_pkg."""
+    from catkin_pkg.package import parse_package
+
+    parsed = parse_package(package_xml)
+    deps = set()
+    for group in ("build_depends", "buildtool_depends", "build_export_depends", "buildtool_export_depends",
+                  "exec_depends", "run_depends", "test_depends", "doc_depends"):
+        deps.update(d.name for d in getattr(parsed, group, []) or [])
+    values = [e.attributes[attrib] for e in parsed.exports
+              if e.tagname == package and attrib in e.attributes]
+    return deps, values
+
+
+def find_exporters(package=BASE_PACKAGE, attrib="plugin", ros_paths=None, warn=None):
+    """[(package name, attribute value)] for every package that exports
+    <`package` `attrib`=...> and is `package` or depends on it directly,
+    with ${prefix} replaced by the exporting package's directory, like
+    `rospack plugins --attrib=<attrib> <package>`.
+
+    ros_paths: the directories to crawl (default: rospkg's, i.e.
+    ROS_PACKAGE_PATH and the ROS root). warn(text) hears of packages whose
+    manifest cannot be read (they are skipped). Uses rospkg; raises
+    ImportError when it is not importable.
+    """
+    warn = warn if warn is not None else _logger.warning
+    import rospkg
+
+    rospack = rospkg.RosPack(ros_paths=ros_paths) if ros_paths is not None else rospkg.RosPack()
+    needle = package.encode()
+    found = []
+    for name in sorted(rospack.list()):
+        try:
+            path = rospack.get_path(name)
+            package_xml = os.path.join(path, "package.xml")
+            if os.path.isfile(package_xml):
+                with open(package_xml, "rb") as handle:
+                    # cheap filter: most packages never mention us
+                    if needle not in handle.read():
+                        continue
+                deps, values = _package_xml_exports(package_xml, package, attrib)
+            else:  # a rosbuild manifest.xml
+                manifest = rospack.get_manifest(name)
+                deps = {d.name for d in manifest.depends}
+                values = manifest.get_export(package, attrib, convert=False)
+        except Exception as exc:  # one broken package must not hide the others
+            warn("skipping package %s while looking for %s plugins: %s" % (name, package, exc))
+            continue
+        if name != package and package not in deps:
+            continue
+        for value in values:
+            found.append((name, value.replace("${prefix}", path)))
+    return found
+
+
+def parse_rospack_plugins_output(text):
+    """`rospack plugins` output ("<package> <value>" a line) -> [(package, value)]."""
+    out = []
+    for line in text.splitlines():
+        parts = line.strip().split(None, 1)
+        if len(parts) == 2:
+            out.append((parts[0], parts[1]))
+    return out
+
+
+def rospack_plugins(package=BASE_PACKAGE, attrib="plugin", timeout_s=30.0):
+    """Run `rospack plugins --attrib=<attrib> <package>`: [(package, value)];
+    raises PluginError when rospack is missing or fails."""
+    try:
+        result = subprocess.run(["rospack", "plugins", "--attrib=%s" % attrib, package],
+                                capture_output=True, text=True, timeout=timeout_s, check=False)
+    except (OSError, subprocess.SubprocessError) as exc:
+        raise PluginError("cannot run rospack: %s" % exc) from None
+    if result.returncode != 0:
+        raise PluginError("rospack plugins --attrib=%s %s failed: %s"
+                          % (attrib, package, result.stderr.strip()))
+    return parse_rospack_plugins_output(result.stdout)
+
+
+# --------------------------------------------------------------------------
+# The loader
+
+
+class ClassLoader:
+    """pluginlib's ClassLoader<costmap_2d_py::Layer>, with snake_case names.
+
+    extra_manifests: plugins.xml paths to read as well (offline use, tests).
+    ros_paths: directories to look for exporting packages in (default: the
+        ROS environment's); use_ros=False looks nowhere, leaving this
+        package's own manifest and the extra ones.
+    """
+
+    def __init__(self, package=BASE_PACKAGE, base_class=BASE_CLASS, extra_manifests=(), ros_paths=None,
+                 use_ros=True, log=None):
+        self.package = package
+        self.base_class = base_class
+        self.extra_manifests = [os.fspath(p) for p in extra_manifests]
+        self.ros_paths = list(ros_paths) if ros_paths is not None else None
+        self.use_ros = use_ros
+        self._log = log
+        self._classes = {}
+        self._loaded = {}
+        self.manifests = []
+        self.refresh_declared_classes()
+
+    def _warn(self, text):
+        if self._log is not None:
+            self._log.warn(text)
+        else:
+            _logger.warning(text)
+
+    # -- discovery ---------------------------------------------------------
+    def _discovered_manifests(self):
+        if not self.use_ros:
+            return []
+        try:
+            return find_exporters(self.package, "plugin", self.ros_paths, self._warn)
+        except ImportError:
+            pass
+        except Exception as exc:  # rospkg's crawl stops at the first malformed package.xml
+            self._warn("rospkg cannot list the ROS packages (%s: %s); asking rospack"
+                       % (type(exc).__name__, exc))
+        try:
+            return rospack_plugins(self.package, "plugin")
+        except PluginError as exc:
+            self._warn("no %s plugins from other packages: %s" % (self.package, exc))
+            return []
+
+    def refresh_declared_classes(self):
+        """Read every manifest again (pluginlib's refreshDeclaredClasses)."""
+        sources = []
+        own = own_manifest_path() if self.package == BASE_PACKAGE else None
+        if own is not None:
+            sources.append((BASE_PACKAGE, own, False))
+        sources.extend((pkg, path, False) for pkg, path in self._discovered_manifests())
+        sources.extend((None, path, True) for path in self.extra_manifests)
+
+        classes, seen, manifests = {}, set(), []
+        for pkg, path, explicit in sources:
+            key = os.path.realpath(path)
+            if key in seen:
+                continue
+            seen.add(key)
+            try:
+                declared = parse_manifest(path, pkg, self.base_class)
+            except PluginError as exc:
+                if explicit:
+                    raise
+                # as pluginlib: a broken third-party manifest is reported and skipped
+                self._warn("skipping plugin manifest of package %s: %s" % (pkg, exc))
+                continue
+            manifests.append(os.path.abspath(path))
+            for desc in declared:
+                known = classes.get(desc.lookup_name)
+                if known is None:
+                    classes[desc.lookup_name] = desc
+                elif known.type != desc.type:
+                    self._warn("plugin %s is declared as %s in %s and as %s in %s; using the first"
+                               % (desc.lookup_name, known.type, known.manifest_path, desc.type,
+                                  desc.manifest_path))
+        self._classes = classes
+        self.manifests = manifests
+        self._loaded = {}
+
+    # -- what is declared ----------------------------------------------------
+    def get_declared_classes(self):
+        """Every lookup name known, sorted."""
+        return sorted(self._classes)
+
+    def is_class_available(self, lookup_name):
+        return lookup_name in self._classes
+
+    def _description(self, lookup_name):
+        desc = self._classes.get(lookup_name)
+        if desc is None:
+            raise PluginError(
+                "According to the loaded plugin descriptions the class %s with base class type %s does not "
+                "exist. Declared types are %s"
+                % (lookup_name, self.base_class, "".join(" " + name for name in self.get_declared_classes()))
+            )
+        return desc
+
+    def get_class_description(self, lookup_name):
+        return self._description(lookup_name).description
+
+    def get_class_type(self, lookup_name):
+        """The declared Python type, "module.Class"."""
+        return self._description(lookup_name).type
+
+    def get_class_package(self, lookup_name):
+        return self._description(lookup_name).package
+
+    def get_plugin_manifest_path(self, lookup_name):
+        return self._description(lookup_name).manifest_path
+
+    # -- loading -------------------------------------------------------------
+    def load_class(self, lookup_name):
+        """The class declared as `lookup_name`; PluginError when it is not
+        declared, cannot be imported or does not derive from Layer."""
+        cls = self._loaded.get(lookup_name)
+        if cls is not None:
+            return cls
+        desc = self._description(lookup_name)
+        from ..layer import Layer
+
+        if not _PYTHON_TYPE.match(desc.type):
+            raise PluginError('plugin %s (%s): type "%s" is not a Python "module.Class" path'
+                              % (lookup_name, desc.manifest_path, desc.type))
+        module_name, _, class_name = desc.type.rpartition(".")
+        try:
+            module = importlib.import_module(module_name)
+        except Exception as exc:
+            raise PluginError("Failed to load plugin %s: cannot import module %s (declared in %s): %s: %s"
+                              % (lookup_name, module_name, desc.manifest_path, type(exc).__name__, exc)) from exc
+        cls = getattr(module, class_name, None)
+        if cls is None:
+            raise PluginError("Failed to load plugin %s: module %s has no %s (declared in %s)"
+                              % (lookup_name, module_name, class_name, desc.manifest_path))
+        if not (isinstance(cls, type) and issubclass(cls, Layer)):
+            raise PluginError("Failed to load plugin %s: %s (declared in %s) is not a subclass of "
+                              "costmap_2d_py.layer.Layer" % (lookup_name, desc.type, desc.manifest_path))
+        self._loaded[lookup_name] = cls
+        return cls
+
+    def create_instance(self, lookup_name):
+        """A new instance of the class declared as `lookup_name` (not yet initialized)."""
+        cls = self.load_class(lookup_name)
+        try:
+            return cls()
+        except Exception as exc:
+            raise PluginError("Failed to create plugin %s (%s): %s: %s"
+                              % (lookup_name, self.get_class_type(lookup_name), type(exc).__name__, exc)) from exc

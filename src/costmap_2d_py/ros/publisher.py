@@ -1,0 +1,210 @@
+"""Costmap2DPublisher: the master grid on `<topic>` (full OccupancyGrid) and `<topic>_updates` (windows).
+
+The reference's Costmap2DPublisher, written against the host interface:
+
+* costs become occupancy values through one 256-entry table (0 -> 0,
+  1..252 -> 1..98, 253 -> 99, 254 -> 100, 255 -> -1), applied to a whole
+  array at once;
+* `update_bounds` accumulates the cell window changed since the last
+  publish; `publish_costmap` sends the full grid when the grid's size,
+  resolution (compared as float32, the message's type) or origin changed
+  since the last full grid (or always, with always_send_full_costmap),
+  else the accumulated window as an update, then empties the window — and
+  does nothing at all, window included, while nobody subscribes to the full
+  topic;
+* a new subscriber of the full topic gets the full grid from
+  `on_new_subscription`, which the ROS host calls from its subscriber
+  callback. The topic is not latched (as in the reference).
+
+Messages are built here as light objects with the messages' attribute
+layout (types.SimpleNamespace: header.stamp in float seconds, info.origin.
+position.x, data as a flat int8 numpy array). The host's publications get
+`convert(type_name, message)` of them: identity by default (in-memory hosts,
+tests), `conversions.to_message` in the ROS shell, which wraps the same
+arrays in numpy_msg messages without copying them.
+"""
+
+import threading
+from types import SimpleNamespace
+
+import numpy as np
+
+from .. import cost_values
+
+OCCUPANCY_GRID = "nav_msgs/OccupancyGrid"
+OCCUPANCY_GRID_UPDATE = "map_msgs/OccupancyGridUpdate"
+
+
+def _cost_translation_table():
+    table = np.empty(256, dtype=np.int16)
+    costs = np.arange(256, dtype=np.int64)
+    # the regular costs 1..252 scale onto 1..98, integer division as in C
+    table[:] = 1 + (97 * (costs - 1)) // 251
+    table[cost_values.FREE_SPACE] = 0
+    table[cost_values.INSCRIBED_INFLATED_OBSTACLE] = 99
+    table[cost_values.LETHAL_OBSTACLE] = 100
+    table[cost_values.NO_INFORMATION] = -1
+    return table.astype(np.int8)
+
+
+# COST_TRANSLATION_TABLE[cost] is the occupancy value published for `cost`.
+COST_TRANSLATION_TABLE = _cost_translation_table()
+COST_TRANSLATION_TABLE.flags.writeable = False
+
+
+def translate_costs(costs):
+    """Costs (uint8 array, any shape) -> occupancy values (int8, same shape, a new array)."""
+    costs = np.asarray(costs)
+    if costs.dtype != np.uint8:
+        raise TypeError("translate_costs takes a uint8 cost array, got dtype %s" % costs.dtype)
+    return np.take(COST_TRANSLATION_TABLE, costs)
+
+
+def make_header(frame_id, stamp):
+    """std_msgs/Header-like: stamp in seconds."""
+    return SimpleNamespace(seq=0, stamp=stamp, frame_id=frame_id)
+
+
+def make_occupancy_grid(frame_id, stamp, resolution, width, height, origin_x, origin_y, data):
+    """nav_msgs/OccupancyGrid-like. resolution: metres (the float32 value);
+    origin: metres, the corner of cell (0, 0); data: flat int8 (width*height,)."""
+    origin = SimpleNamespace(position=SimpleNamespace(x=origin_x, y=origin_y, z=0.0),
+                             orientation=SimpleNamespace(x=0.0, y=0.0, z=0.0, w=1.0))
+    info = SimpleNamespace(map_load_time=0.0, resolution=resolution, width=width, height=height, origin=origin)
+    return SimpleNamespace(header=make_header(frame_id, stamp), info=info, data=data)
+
+
+def make_occupancy_grid_update(frame_id, stamp, x, y, width, height, data):
+    """map_msgs/OccupancyGridUpdate-like; data: flat int8 (width*height,), row-major."""
+    return SimpleNamespace(header=make_header(frame_id, stamp), x=x, y=y, width=width, height=height, data=data)
+
+
+def _identity(type_name, message):
+    return message
+
+
+class Costmap2DPublisher:
+    """Publishes `costmap` (a Costmap2D) on `<topic_name>` and `<topic_name>_updates`
+    through `host` (topic names resolve in the host's namespace, the
+    reference's private NodeHandle)."""
+
+    def __init__(self, host, costmap, global_frame, topic_name="costmap", always_send_full_costmap=False,
+                 convert=None):
+        self.host = host
+        self.costmap = costmap
+        self.global_frame = global_frame
+        self.topic_name = topic_name
+        self.always_send_full_costmap = bool(always_send_full_costmap)
+        self.convert = convert if convert is not None else _identity
+        self.costmap_pub = host.advertise(topic_name, OCCUPANCY_GRID, latch=False, queue_size=1)
+        self.costmap_update_pub = host.advertise(topic_name + "_updates", OCCUPANCY_GRID_UPDATE, latch=False,
+                                                 queue_size=1)
+        # the last full grid prepared: what publish_costmap compares against
+        self.grid = None
+        self._grid_resolution = np.float32(0.0)
+        self._grid_width = 0
+        self._grid_height = 0
+        self.saved_origin_x = float("nan")
+        self.saved_origin_y = float("nan")
+        # on_new_subscription runs on the host's thread, publish_costmap on the update loop's
+        self._lock = threading.RLock()
+        self._reset_window()
+
+    # -- the changed window --------------------------------------------------
+    def _reset_window(self):
+        self.xn = self.yn = 0
+        self.x0 = self.costmap.size_x
+        self.y0 = self.costmap.size_y
+
+    def update_bounds(self, x0, xn, y0, yn):
+        """Grow the window to publish by the cells [x0, xn) x [y0, yn)."""
+        with self._lock:
+            self.x0 = min(int(x0), self.x0)
+            self.xn = max(int(xn), self.xn)
+            self.y0 = min(int(y0), self.y0)
+            self.yn = max(int(yn), self.yn)
+
+    def get_window(self):
+        """(x0, xn, y0, yn) accumulated since the last publish."""
+        return self.x0, self.xn, self.y0, self.yn
+
+    # -- messages ----------------------------------------------------------------
+    def _mutex(self):
+        get_mutex = getattr(self.costmap, "get_mutex", None)
+        return get_mutex() if get_mutex is not None else threading.RLock()
+
+    def prepare_grid(self):
+        """Build the full grid from the costmap now and remember its geometry;
+        returns the light OccupancyGrid."""
+        costmap = self.costmap
+        # lock order everywhere: the costmap's mutex, then the publisher's own
+        with self._mutex(), self._lock:
+            resolution = float(costmap.resolution)
+            width, height = int(costmap.size_x), int(costmap.size_y)
+            wx, wy = costmap.map_to_world(0, 0)
+            resolution32 = np.float32(resolution)
+            # origin = centre of cell (0, 0) less half a cell, in double as the reference
+            grid = make_occupancy_grid(self.global_frame, self.host.now(), float(resolution32), width, height,
+                                       wx - resolution / 2, wy - resolution / 2,
+                                       translate_costs(costmap.costmap).reshape(-1))
+            self.saved_origin_x = float(costmap.origin_x)
+            self.saved_origin_y = float(costmap.origin_y)
+            self.grid = grid
+            self._grid_resolution = resolution32
+            self._grid_width, self._grid_height = width, height
+        return grid
+
+    def _full_grid_needed(self):
+        costmap = self.costmap
+        return (self.always_send_full_costmap
+                or self._grid_resolution != np.float32(costmap.resolution)
+                or self._grid_width != costmap.size_x
+                or self._grid_height != costmap.size_y
+                or self.saved_origin_x != costmap.origin_x
+                or self.saved_origin_y != costmap.origin_y)
+
+    def _prepare_update(self):
+        costmap = self.costmap
+        with self._mutex():
+            # clip to the grid: the C++ would read past it, here it cannot
+            xn = min(self.xn, costmap.size_x)
+            yn = min(self.yn, costmap.size_y)
+            x0, y0 = self.x0, self.y0
+            width, height = max(0, xn - x0), max(0, yn - y0)
+            window = costmap.costmap[y0:y0 + height, x0:x0 + width]
+            data = translate_costs(window).reshape(-1)
+        return make_occupancy_grid_update(self.global_frame, self.host.now(), x0, y0, width, height, data)
+
+    # -- publishing ------------------------------------------------------------------
+    def publish_costmap(self):
+        """Publish the full grid or the changed window (see the module text).
+        Returns "full", "update" or None, for the caller's bookkeeping."""
+        if self.costmap_pub.get_num_connections() == 0:
+            # nobody listens: no work, and the window keeps growing
+            return None
+        outgoing = None
+        with self._mutex(), self._lock:
+            if self._full_grid_needed():
+                outgoing = ("full", self.costmap_pub, OCCUPANCY_GRID, self.prepare_grid())
+            elif self.x0 < self.xn:
+                outgoing = ("update", self.costmap_update_pub, OCCUPANCY_GRID_UPDATE, self._prepare_update())
+            self._reset_window()
+        if outgoing is None:
+            return None
+        # sent with no lock held, as the reference publishes after releasing the costmap
+        sent, publication, type_name, message = outgoing
+        publication.publish(self.convert(type_name, message))
+        return sent
+
+    def on_new_subscription(self, peer_publish=None):
+        """A subscriber joined `<topic_name>`: give it the full grid.
+
+        peer_publish: sends a message to that one subscriber (rospy's
+        SubscribeListener.peer_subscribe gives one); without it the converted
+        message is only returned. Like the reference this also becomes the
+        grid the next publish_costmap compares against.
+        """
+        message = self.convert(OCCUPANCY_GRID, self.prepare_grid())
+        if peer_publish is not None:
+            peer_publish(message)
+        return message

@@ -1,0 +1,242 @@
+"""dynamic_reconfigure for Costmap2DROS and its layers, live or on any host.
+
+Two ways to serve a cfg's fields, with one callback signature,
+`callback(config) -> None` where `config` is a plain dict of the cfg's
+fields (name -> value, already of the cfg's types and clamped to its range):
+
+* `RosReconfigureServer`: a real `dynamic_reconfigure.server.Server` on the
+  generated module `costmap_2d_py.cfg.<Name>Config`, at a namespace of the
+  ROS graph (what rqt_reconfigure and `dynparam` talk to). Used by RosHost.
+* `ParamReconfigure`: no ROS at all. It reads the fields from a host's
+  parameters once, calls the callback and writes the values back, as the
+  server does at start-up; `update_configuration(changes)` plays a later
+  reconfigure request. Used with InMemoryHost / ReplayHost.
+
+Both read parameter values the way the C++ server (roscpp's getParam)
+does, not the way Python's server does: a double given for an int field is
+rounded (roscpp's rule), an int for a double is widened, any other type
+mismatch keeps the cfg's default; then numbers are clamped to the cfg's
+range (strings are never clamped). So `width: 6.0` in a YAML file gives the
+int 6, as costmap_2d_node reads it, and a footprint given as a list (which
+footprint parsing writes back as a string before the server starts) can
+never reach the callback as a list.
+
+rospy and dynamic_reconfigure are imported only by RosReconfigureServer, so
+this module stays importable without ROS.
+"""
+
+import math
+
+INF = float("inf")
+INT_MIN, INT_MAX = -2147483648, 2147483647
+
+# Costmap2D.cfg (the costmap's own fields): name, type, default, min, max.
+# test_costmap_2d_ros.py checks this table against cfg/Costmap2D.cfg.
+COSTMAP_2D_FIELDS = (
+    ("transform_tolerance", "double", 0.3, 0.0, 10.0),
+    ("update_frequency", "double", 5.0, 0.0, 100.0),
+    ("publish_frequency", "double", 0.0, 0.0, 100.0),
+    ("width", "int", 10, 0, INT_MAX),
+    ("height", "int", 10, 0, INT_MAX),
+    ("resolution", "double", 0.05, 0.0, 50.0),
+    ("origin_x", "double", 0.0, -INF, INF),
+    ("origin_y", "double", 0.0, -INF, INF),
+    ("footprint", "str", "[]", "", ""),
+    ("robot_radius", "double", 0.46, 0.0, 10.0),
+    ("footprint_padding", "double", 0.01, -INF, INF),
+)
+
+# The cfg a layer class is served with, by class name (the reference's
+# choice per layer); a layer may name its own with a class attribute
+# `dynamic_reconfigure_config = "<Name>"` (a cfg of this package).
+LAYER_CONFIGS = (
+    ("VoxelLayer", "VoxelPlugin"),
+    ("ObstacleLayer", "ObstaclePlugin"),
+    ("InflationLayer", "InflationPlugin"),
+    ("StaticLayer", "GenericPlugin"),
+)
+
+
+def layer_config_name(layer):
+    """The cfg name ("ObstaclePlugin", ...) for a layer object, or None when
+    the layer has no `reconfigure` method (nothing to serve)."""
+    if not callable(getattr(layer, "reconfigure", None)):
+        return None
+    explicit = getattr(layer, "dynamic_reconfigure_config", None)
+    if explicit:
+        return explicit
+    # Walk the class hierarchy so a subclass of ObstacleLayer is served as one.
+    for cls in type(layer).__mro__:
+        for class_name, cfg_name in LAYER_CONFIGS:
+            if cls.__name__ == class_name:
+                return cfg_name
+    return "GenericPlugin"
+
+
+# --------------------------------------------------------------------------
+# Reading values as roscpp does
+
+
+def round_like_roscpp(value):
+    """roscpp's getParam(int&) on an XmlRpc double: fmod(d, 1) < 0.5 rounds
+    down, anything else rounds up (so 2.5 -> 3, -2.5 -> -3, -2.2 -> -3)."""
+    if math.fmod(value, 1.0) < 0.5:
+        return int(math.floor(value))
+    return int(math.ceil(value))
+
+
+def coerce_value(kind, value, default):
+    """A parameter-server value read as a cfg field of `kind` ("int",
+    "double", "bool", "str"); `default` when roscpp's getParam would fail."""
+    is_bool = isinstance(value, bool)
+    is_number = isinstance(value, (int, float)) and not is_bool
+    if kind == "int":
+        if is_number and isinstance(value, int):
+            return int(value)
+        if is_number and math.isfinite(value):
+            return round_like_roscpp(float(value))
+        return default
+    if kind == "double":
+        return float(value) if is_number else default
+    if kind == "bool":
+        return value if is_bool else default
+    if kind == "str":
+        return value if isinstance(value, str) else default
+    raise ValueError("unknown dynamic_reconfigure field type %r" % (kind,))
+
+
+def clamp_value(kind, value, low, high):
+    """The server's clamp: numbers into [low, high]; strings and bools as they are."""
+    if kind in ("int", "double"):
+        if high != "" and value > high:
+            value = high
+        if low != "" and value < low:
+            value = low
+        if kind == "int":
+            value = int(value)
+    return value
+
+
+def read_config(fields, host):
+    """The cfg's fields read from the host's (relative) parameters, coerced
+    and clamped: a dict name -> value."""
+    config = {}
+    for name, kind, default, low, high in fields:
+        value = coerce_value(kind, host.get_param(name, default), default)
+        config[name] = clamp_value(kind, value, low, high)
+    return config
+
+
+# --------------------------------------------------------------------------
+# Without ROS
+
+
+class ParamReconfigure:
+    """dynamic_reconfigure's start-up on a host's parameters, without a server.
+
+    fields: (name, type, default, min, max) tuples, e.g. COSTMAP_2D_FIELDS.
+    host: a host whose namespace is the cfg's (the costmap's private one).
+    callback(config): called once from the constructor, then on every
+    `update_configuration`.
+    """
+
+    def __init__(self, fields, host, callback):
+        self.fields = tuple(fields)
+        self.host = host
+        self.callback = callback
+        self.config = read_config(self.fields, host)
+        self._apply(self.config)
+
+    def _apply(self, config):
+        self.callback(dict(config))
+        # As the server does, the configuration used is written back.
+        for name, value in config.items():
+            self.host.set_param(name, value)
+
+    def update_configuration(self, changes):
+        """Apply `changes` (name -> value) as a reconfigure request would;
+        returns the new configuration."""
+        config = dict(self.config)
+        by_name = {f[0]: f for f in self.fields}
+        for name, value in changes.items():
+            if name not in by_name:
+                raise KeyError("%s is not a field of this configuration" % name)
+            _, kind, default, low, high = by_name[name]
+            config[name] = clamp_value(kind, coerce_value(kind, value, config[name]), low, high)
+        self.config = config
+        self._apply(config)
+        return dict(config)
+
+    def shutdown(self):
+        pass
+
+
+# --------------------------------------------------------------------------
+# With ROS
+
+
+def _load_cfg_module(cfg_name):
+    import importlib
+
+    return importlib.import_module("costmap_2d_py.cfg.%sConfig" % cfg_name)
+
+
+def cfg_fields(cfg_module):
+    """(name, type, default, min, max) of every field of a generated cfg module."""
+    from dynamic_reconfigure.encoding import extract_params
+
+    return tuple(
+        (p["name"], p["type"], p["default"], p["min"], p["max"])
+        for p in extract_params(cfg_module.config_description)
+    )
+
+
+class RosReconfigureServer:
+    """A dynamic_reconfigure server for cfg `cfg_name` ("Costmap2D",
+    "ObstaclePlugin", ...) at the absolute `namespace`, reading the parameter
+    server as roscpp does (see the module docstring)."""
+
+    def __init__(self, cfg_name, namespace, callback):
+        import rospy
+        from dynamic_reconfigure.server import Server
+
+        module = _load_cfg_module(cfg_name)
+        fields = cfg_fields(module)
+        self.cfg_name = cfg_name
+        self.namespace = namespace
+        self.callback = callback
+
+        class _RoscppReadingServer(Server):
+            def _copy_from_parameter_server(inner):
+                for name, kind, default, low, high in fields:
+                    try:
+                        raw = rospy.get_param(inner.ns + name)
+                    except KeyError:
+                        continue
+                    inner.config[name] = coerce_value(kind, raw, default)
+
+        names = [f[0] for f in fields]
+
+        def on_config(config, level):
+            values = {name: config[name] for name in names if name in config}
+            self.callback(dict(values))
+            return config
+
+        self._server = _RoscppReadingServer(module, on_config, namespace=namespace.rstrip("/") + "/")
+
+    @property
+    def config(self):
+        return dict(self._server.config)
+
+    def update_configuration(self, changes):
+        return self._server.update_configuration(changes)
+
+    def shutdown(self):
+        server = self._server
+        for handle in (getattr(server, "set_service", None), getattr(server, "descr_topic", None),
+                       getattr(server, "update_topic", None)):
+            if handle is None:
+                continue
+            stop = getattr(handle, "shutdown", None) or getattr(handle, "unregister", None)
+            if stop is not None:
+                stop()

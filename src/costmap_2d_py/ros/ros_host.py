@@ -1,0 +1,393 @@
+"""RosHost: the host interface (costmap_2d_py.host.Host) on rospy and tf2_ros.
+
+This is how the live node meets the world: parameters on the real parameter
+server, topics through rospy, transforms from one tf2_ros Buffer +
+TransformListener shared by every host made from the same root (every
+costmap of a process), the ROS clock (simulated time works, it is rospy's),
+and rospy's logging.
+
+Names resolve against the host's namespace like a roscpp NodeHandle's: "/x"
+is global, anything else is relative to the namespace. A RosHost made with
+no namespace sits in the node's private namespace (rospy.get_name()).
+
+Two choices worth knowing:
+
+* Big messages are (de)serialised with rospy.numpy_msg (NUMPY_TYPES): their
+  primitive arrays are numpy arrays, read-only when they come in. genpy's
+  default int8[] path takes seconds on a 16 M-cell grid.
+* A topic that this process both advertises and subscribes with *different*
+  types (Costmap2DROS's "footprint": Polygon in, PolygonStamped out, as in
+  costmap_2d) would make rospy's own subscriber connect to its own publisher,
+  fail the md5 handshake and retry with errors forever. Such a subscription
+  is made with rospy.AnyMsg and keeps only the messages whose connection
+  header names the subscribed type (deserialising them itself); messages of
+  the other type are dropped, as roscpp drops the mismatched connection. The
+  switch happens whichever of the two is created first. rospy shares one
+  subscription (and its message class) between all subscribers of a topic
+  in a process: another subscriber of that topic *in the same process*
+  receives AnyMsg objects too (other processes are not affected).
+"""
+
+import threading
+
+import genpy
+import rosgraph
+import rospy
+import tf2_ros
+from roslib.message import get_message_class
+from rospy.numpy_msg import numpy_msg
+
+from .. import host as host_mod
+from ..host import Host, Transform, join_name
+
+_MISSING = host_mod._MISSING
+
+# Message types whose numpy (de)serialisation is used in both directions.
+NUMPY_TYPES = frozenset((
+    "nav_msgs/OccupancyGrid",
+    "map_msgs/OccupancyGridUpdate",
+    "sensor_msgs/PointCloud2",
+))
+
+_LOG_FUNCTIONS = {
+    "debug": rospy.logdebug,
+    "info": rospy.loginfo,
+    "warn": rospy.logwarn,
+    "warning": rospy.logwarn,
+    "error": rospy.logerr,
+    "fatal": rospy.logfatal,
+}
+
+# How many recent now() values remember their exact rospy.Time (see _to_rostime).
+_RECENT_STAMPS = 64
+
+
+def message_class(type_name, numpy=None):
+    """The genpy class of "pkg/Type" (the numpy variant for NUMPY_TYPES, or
+    when `numpy` says so); ValueError when the type is unknown."""
+    cls = get_message_class(type_name)
+    if cls is None:
+        raise ValueError("unknown message type %r (is its package installed and built?)" % type_name)
+    if numpy is None:
+        numpy = type_name in NUMPY_TYPES
+    return numpy_msg(cls) if numpy else cls
+
+
+def stamp_to_sec(stamp):
+    """A genpy Time -> seconds, as ros::Time::toSec computes it."""
+    return float(stamp.secs) + 1e-9 * float(stamp.nsecs)
+
+
+def transform_from_msg(ts):
+    """geometry_msgs/TransformStamped -> host.Transform (quaternion kept)."""
+    t, q = ts.transform.translation, ts.transform.rotation
+    return Transform.from_quaternion(
+        (t.x, t.y, t.z), (q.x, q.y, q.z, q.w), stamp_to_sec(ts.header.stamp), ts.header.frame_id, ts.child_frame_id
+    )
+
+
+class _Shared:
+    """What every host made from one root shares."""
+
+    def __init__(self, tf_buffer, cache_time_s):
+        self.lock = threading.RLock()
+        self.tf_buffer = tf_buffer
+        self.tf_listener = None
+        # A buffer handed in is fed by its owner (their listener, or
+        # set_transform in a test); only a buffer made here gets a listener.
+        self.make_listener = tf_buffer is None
+        self.cache_time_s = cache_time_s
+        self.throttle = None
+        self.advertised = {}  # resolved topic -> type name
+        self.subscriptions = {}  # resolved topic -> [_RosSubscription]
+        self.recent_stamps = {}  # float seconds -> rospy.Time
+
+
+class _RosSubscription:
+    """A subscription handle (unregister()); may swap its rospy.Subscriber
+    for a type-filtering one when a clashing publisher appears."""
+
+    def __init__(self, shared, topic, type_name, callback, queue_size):
+        self._shared = shared
+        self.topic = topic
+        self.type_name = type_name
+        self.callback = callback
+        self.queue_size = queue_size
+        self.msg_class = message_class(type_name)
+        self.filtered = False
+        self._sub = None
+        self._closed = False
+
+    def open(self, filtered):
+        old = self._sub
+        self.filtered = filtered
+        if filtered:
+            self._sub = rospy.Subscriber(self.topic, rospy.AnyMsg, self._deliver_any, queue_size=self.queue_size)
+        else:
+            self._sub = rospy.Subscriber(self.topic, self.msg_class, self.callback, queue_size=self.queue_size)
+        if old is not None:
+            old.unregister()
+
+    def _deliver_any(self, raw):
+        if self._closed:
+            return
+        header = getattr(raw, "_connection_header", None) or {}
+        if header.get("type") != self.type_name or header.get("md5sum") not in (self.msg_class._md5sum, "*"):
+            # Our own publisher of the other type (or anybody else's): the
+            # reference never sees these either.
+            return
+        msg = self.msg_class()
+        if self.type_name in NUMPY_TYPES:
+            import numpy
+
+            msg.deserialize_numpy(raw._buff, numpy)
+        else:
+            msg.deserialize(raw._buff)
+        self.callback(msg)
+
+    def unregister(self):
+        self._closed = True
+        with self._shared.lock:
+            subs = self._shared.subscriptions.get(self.topic, [])
+            if self in subs:
+                subs.remove(self)
+        if self._sub is not None:
+            self._sub.unregister()
+            self._sub = None
+
+
+class _PeerListener(rospy.SubscribeListener):
+    def __init__(self, publication, on_subscribe):
+        self._publication = publication
+        self._on_subscribe = on_subscribe
+
+    def peer_subscribe(self, topic_name, topic_publish, peer_publish):
+        publication = self._publication
+        self._on_subscribe(lambda msg: peer_publish(publication.to_message(msg)))
+
+
+def light_to_message(type_name, light):
+    """A light message (attribute layout of the message, numpy arrays, float
+    stamps: what the core and the publisher build) -> the genpy message."""
+    from . import conversions
+
+    if type_name == "geometry_msgs/PolygonStamped":
+        points = [(p.x, p.y, getattr(p, "z", 0.0)) for p in light.polygon.points]
+        return conversions.polygon_stamped(points, light.header.frame_id, light.header.stamp)
+    return conversions.to_message(type_name, light)
+
+
+class _RosPublication:
+    """A publisher handle: publish(msg), get_num_connections(), unregister(),
+    add_subscriber_callback(fn). `msg` may be the genpy message or a light
+    one (see light_to_message)."""
+
+    def __init__(self, topic, type_name, latch, queue_size, on_subscribe=None):
+        self.topic = topic
+        self.type_name = type_name
+        self.latch = latch
+        self.msg_class = message_class(type_name)
+        listener = _PeerListener(self, on_subscribe) if on_subscribe is not None else None
+        self._pub = rospy.Publisher(topic, self.msg_class, latch=latch, queue_size=queue_size,
+                                    subscriber_listener=listener)
+
+    def to_message(self, msg):
+        """A message of this publication's class from a genpy or light message."""
+        if not isinstance(msg, genpy.Message):
+            return light_to_message(self.type_name, msg)
+        if not isinstance(msg, self.msg_class) and msg._type == self.type_name:
+            # A plain genpy message for a numpy publisher: same slots, numpy serialisation.
+            copy = self.msg_class()
+            for slot in self.msg_class.__slots__:
+                setattr(copy, slot, getattr(msg, slot))
+            return copy
+        return msg
+
+    def publish(self, msg):
+        self._pub.publish(self.to_message(msg))
+
+    def add_subscriber_callback(self, on_subscribe):
+        """on_subscribe(peer_publish) runs when a subscriber connects;
+        peer_publish(msg) sends to that subscriber alone (e.g.
+        Costmap2DPublisher.on_new_subscription)."""
+        self._pub.impl.add_subscriber_listener(_PeerListener(self, on_subscribe))
+
+    def get_num_connections(self):
+        return self._pub.get_num_connections()
+
+    def unregister(self):
+        self._pub.unregister()
+
+
+class RosHost(Host):
+    """The Host interface on the live ROS graph (requires rospy.init_node).
+
+    namespace: absolute namespace (default: the node's private one).
+    tf_buffer: a tf2_ros.Buffer that the caller keeps fed (their own
+        TransformListener, or set_transform); default: one made on first
+        use, with a TransformListener and a cache of `cache_time_s`. Either
+        way every child shares it.
+    """
+
+    live = True
+
+    def __init__(self, namespace=None, tf_buffer=None, cache_time_s=10.0, _shared=None):
+        super().__init__(rospy.get_name() if namespace is None else namespace)
+        if _shared is None:
+            _shared = _Shared(tf_buffer, cache_time_s)
+            _shared.throttle = host_mod.ThrottledLogger(self.now)
+        self._shared = _shared
+
+    def child(self, name):
+        return RosHost(join_name(self.namespace, name), _shared=self._shared)
+
+    # -- parameters --------------------------------------------------------------
+    def get_param(self, name, default=_MISSING):
+        if default is _MISSING:
+            return rospy.get_param(self.resolve(name))
+        return rospy.get_param(self.resolve(name), default)
+
+    def has_param(self, name):
+        return rospy.has_param(self.resolve(name))
+
+    def set_param(self, name, value):
+        rospy.set_param(self.resolve(name), value)
+
+    def delete_param(self, name):
+        rospy.delete_param(self.resolve(name))
+
+    def search_param(self, key):
+        """The master's upward search starting at this host's namespace
+        (roscpp's NodeHandle::searchParam); the full name found, or None."""
+        master = rosgraph.Master(self.namespace, master_uri=rosgraph.get_master_uri())
+        try:
+            found = master.searchParam(key)
+        except rosgraph.masterapi.Error:
+            return None
+        return found or None
+
+    # -- topics ------------------------------------------------------------------
+    def subscribe(self, topic, type_name, callback, queue_size=50):
+        resolved = self.resolve(topic)
+        sub = _RosSubscription(self._shared, resolved, type_name, callback, queue_size)
+        with self._shared.lock:
+            other = self._shared.advertised.get(resolved)
+            self._shared.subscriptions.setdefault(resolved, []).append(sub)
+        sub.open(filtered=other is not None and other != type_name)
+        return sub
+
+    def advertise(self, topic, type_name, latch=False, queue_size=1, on_subscribe=None):
+        """on_subscribe(peer_publish), RosHost only: called when a subscriber
+        connects; peer_publish(msg) sends to that subscriber alone."""
+        resolved = self.resolve(topic)
+        with self._shared.lock:
+            self._shared.advertised[resolved] = type_name
+            clashing = [s for s in self._shared.subscriptions.get(resolved, [])
+                        if s.type_name != type_name and not s.filtered]
+        for sub in clashing:
+            sub.open(filtered=True)
+        return _RosPublication(resolved, type_name, latch, queue_size, on_subscribe)
+
+    # -- transforms ------------------------------------------------------------
+    @property
+    def tf_buffer(self):
+        shared = self._shared
+        with shared.lock:
+            if shared.tf_buffer is None:
+                shared.tf_buffer = tf2_ros.Buffer(rospy.Duration(shared.cache_time_s))
+            if shared.tf_listener is None and shared.make_listener:
+                shared.tf_listener = tf2_ros.TransformListener(shared.tf_buffer)
+        return shared.tf_buffer
+
+    def _to_rostime(self, stamp):
+        if isinstance(stamp, rospy.Time):
+            return stamp
+        stamp = float(stamp)
+        if stamp == 0.0:
+            return rospy.Time(0)
+        exact = self._shared.recent_stamps.get(stamp)
+        if exact is not None:
+            return exact
+        ns = int(round(stamp * 1e9))
+        return rospy.Time(ns // 1000000000, ns % 1000000000)
+
+    def lookup_transform(self, target_frame, source_frame, stamp, timeout=0.0):
+        buffer = self.tf_buffer
+        when = self._to_rostime(stamp)
+        try:
+            if timeout and timeout > 0.0:
+                ts = buffer.lookup_transform(target_frame, source_frame, when, rospy.Duration.from_sec(timeout))
+            else:
+                ts = buffer.lookup_transform_core(target_frame, source_frame, when)
+        except tf2_ros.LookupException as exc:
+            raise host_mod.LookupException(str(exc)) from None
+        except tf2_ros.ConnectivityException as exc:
+            raise host_mod.ConnectivityException(str(exc)) from None
+        except tf2_ros.ExtrapolationException as exc:
+            raise host_mod.ExtrapolationException(str(exc)) from None
+        except tf2_ros.TimeoutException as exc:
+            raise host_mod.TimeoutException(str(exc)) from None
+        except tf2_ros.InvalidArgumentException as exc:
+            # e.g. a frame id with a leading "/": tf2 has no frame of that name
+            raise host_mod.LookupException(str(exc)) from None
+        except tf2_ros.TransformException as exc:
+            raise host_mod.TransformException(str(exc)) from None
+        return transform_from_msg(ts)
+
+    def can_transform(self, target_frame, source_frame, stamp, timeout=0.0):
+        when = self._to_rostime(stamp)
+        try:
+            return bool(self.tf_buffer.can_transform(target_frame, source_frame, when,
+                                                     rospy.Duration.from_sec(timeout or 0.0)))
+        except (tf2_ros.TransformException, rospy.ROSException):
+            return False
+
+    # -- clock -------------------------------------------------------------------
+    def now(self):
+        """ROS time in seconds (simulated under /use_sim_time), computed as
+        ros::Time::toSec does."""
+        t = rospy.Time.now()
+        seconds = stamp_to_sec(t)
+        recent = self._shared.recent_stamps
+        if len(recent) >= _RECENT_STAMPS:
+            recent.clear()
+        recent[seconds] = t
+        return seconds
+
+    def sleep(self, seconds):
+        """Sleep in ROS time; returns early (quietly) at shutdown or when
+        simulated time jumps back."""
+        try:
+            rospy.sleep(seconds)
+        except (rospy.ROSInterruptException, rospy.exceptions.ROSTimeMovedBackwardsException):
+            pass
+
+    def ok(self):
+        return not rospy.is_shutdown()
+
+    # -- logging -----------------------------------------------------------------
+    def log(self, level, text):
+        _LOG_FUNCTIONS.get(level, rospy.loginfo)(text)
+
+    def _throttle(self):
+        return self._shared.throttle
+
+    # -- dynamic_reconfigure -------------------------------------------------------
+    def reconfigure_server(self, cfg_name, callback):
+        """A dynamic_reconfigure server for cfg `cfg_name` at this host's namespace."""
+        from .reconfigure import RosReconfigureServer
+
+        return RosReconfigureServer(cfg_name, self.namespace, callback)
+
+
+_default_host = None
+_default_lock = threading.Lock()
+
+
+def default_host():
+    """One RosHost per process at the node's private namespace (one tf buffer)."""
+    global _default_host
+    with _default_lock:
+        if _default_host is None:
+            _default_host = RosHost()
+        return _default_host

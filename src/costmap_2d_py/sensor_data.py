@@ -1,0 +1,305 @@
+"""Sensor messages -> (N, 3) float32 point arrays, the way the obstacle layer's C++ sees them.
+
+Messages are duck-typed (attribute access only; no message module is
+imported): LaserScan (header, angle_min, angle_max, angle_increment,
+time_increment, range_min, range_max, ranges), PointCloud (header, points
+with x/y/z, channels) and PointCloud2 (header, height, width, fields with
+name/offset/datatype/count, is_bigendian, point_step, row_step, data).
+Decoding is numpy (`np.frombuffer` with a structured dtype); the few libm
+calls a scan needs go through a numba kernel.
+
+Malformed input raises SensorDataError naming the field and its value; the
+caller logs it and drops the message.
+"""
+
+import itertools
+import math
+import operator
+
+import numpy as np
+
+from costmap_2d_py.kernels import obstacle as _kernels
+
+# sensor_msgs/PointField datatypes
+INT8, UINT8, INT16, UINT16, INT32, UINT32, FLOAT32, FLOAT64 = range(1, 9)
+
+_XYZ = ("x", "y", "z")
+_INF_EPSILON = np.float32(0.0001)  # laserScanValidInfCallback's tenth of a millimetre
+_UINT32_LIMIT = 4294967296
+_INT32_MIN = -2147483648
+_INT32_MAX = 2147483647
+
+
+class SensorDataError(ValueError):
+    """A message that cannot be decoded: `field` names the offending field,
+    `value` holds (a short form of) its value."""
+
+    def __init__(self, field, value, reason):
+        self.field = field
+        self.value = value
+        self.reason = reason
+        super().__init__("%s = %s: %s" % (field, value, reason))
+
+
+# --------------------------------------------------------------------------
+# Time
+
+
+def stamp_to_nsec(stamp):
+    """A header stamp as integer nanoseconds.
+
+    Accepts a genpy/rospy Time (secs, nsecs), an object with to_nsec(), or
+    seconds as a number (converted as ros::Time::fromSec does: whole
+    seconds by floor, the fraction rounded to the nanosecond).
+    """
+    if hasattr(stamp, "secs") and hasattr(stamp, "nsecs"):
+        return int(stamp.secs) * 1000000000 + int(stamp.nsecs)
+    if hasattr(stamp, "to_nsec"):
+        return int(stamp.to_nsec())
+    return sec_to_nsec(float(stamp))
+
+
+def sec_to_nsec(seconds):
+    """Seconds (float) -> integer nanoseconds, as ros::Time / ros::Duration
+    fromSec: floor for the seconds, the fraction rounded half away from zero."""
+    seconds = float(seconds)
+    if not math.isfinite(seconds):
+        raise SensorDataError("stamp", seconds, "is not a finite time")
+    whole = math.floor(seconds)
+    frac_ns = math.floor((seconds - whole) * 1e9 + 0.5)
+    return int(whole) * 1000000000 + int(frac_ns)
+
+
+def nsec_to_sec(nsec):
+    """Integer nanoseconds -> float seconds, as ros::Time::toSec computes it
+    (whole seconds + 1e-9 * nanoseconds)."""
+    sec, rem = divmod(int(nsec), 1000000000)
+    return float(sec) + 1e-9 * float(rem)
+
+
+def stamp_to_sec(stamp):
+    """A header stamp as float seconds (ros::Time::toSec for a Time-like)."""
+    if hasattr(stamp, "secs") and hasattr(stamp, "nsecs"):
+        return float(stamp.secs) + 1e-9 * float(stamp.nsecs)
+    if hasattr(stamp, "to_sec"):
+        return float(stamp.to_sec())
+    return float(stamp)
+
+
+# --------------------------------------------------------------------------
+# LaserScan
+
+
+def _scalar_float32(msg, name):
+    try:
+        value = getattr(msg, name)
+        return np.float32(value)
+    except (TypeError, ValueError):
+        raise SensorDataError(name, repr(getattr(msg, name, None)), "is not a number") from None
+
+
+def _ranges_array(values):
+    if isinstance(values, np.ndarray):
+        arr = values
+    else:
+        try:
+            arr = np.asarray(values)
+        except (TypeError, ValueError):
+            raise SensorDataError("ranges", type(values).__name__, "is not a sequence of numbers") from None
+    if arr.ndim != 1 or not (np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)
+                             or arr.size == 0):
+        raise SensorDataError("ranges", "dtype %s shape %s" % (arr.dtype, arr.shape),
+                              "is not a flat sequence of numbers")
+    return arr.astype(np.float32, copy=False)
+
+
+def check_scan_duration(scan):
+    """Reject a scan whose end time ros::Time cannot represent.
+
+    laser_geometry computes the last beam's time as
+    stamp + (float)(n - 1) * time_increment; ros::Duration / ros::Time
+    throw when that leaves the 32-bit range (or is NaN), and the obstacle
+    layer then drops the scan.
+    """
+    n = len(scan.ranges)
+    if n == 0:
+        return
+    time_increment = _scalar_float32(scan, "time_increment")
+    with np.errstate(over="ignore", invalid="ignore"):
+        span = float(np.float32(n - 1) * time_increment)
+    if not math.isfinite(span) or not (_INT32_MIN <= math.floor(span) <= _INT32_MAX):
+        raise SensorDataError("time_increment", float(time_increment),
+                              "gives a scan duration of %r s, out of ros::Duration's range" % span)
+    end = stamp_to_sec(scan.header.stamp) + span
+    if not (0.0 <= end < _UINT32_LIMIT):
+        raise SensorDataError("time_increment", float(time_increment),
+                              "puts the last beam at t = %r s, out of ros::Time's range" % end)
+
+
+def laser_scan_to_points(scan, inf_is_valid=False, high_fidelity=True):
+    """Project a LaserScan into its own frame: (N, 3) float32 points.
+
+    As laser_geometry's LaserProjection does for the obstacle layer:
+    beam i points at angle_min + i * angle_increment (float32 values
+    promoted to float64), x = float32(range * cos), y = float32(range * sin),
+    z = 0; a beam is kept when range_min <= range < range_max (so NaN, inf
+    and readings equal to range_max are dropped). The beam count is
+    len(ranges), whatever angle_max says.
+
+    inf_is_valid: first replace every +inf reading by range_max - 0.0001
+    (float32), as laserScanValidInfCallback does.
+
+    high_fidelity: the transformLaserScanToPointCloud path the obstacle layer
+    uses (into the scan's own frame, an identity). It interpolates the
+    transform by beam index / (n - 1), which is 0 * inf = NaN for a one-beam
+    scan, so that scan's point comes out NaN (and is later dropped by the
+    height filter). False gives projectLaser's result.
+
+    Raises SensorDataError for a zero or non-finite angle_increment, a
+    non-finite angle_min / angle_max, or unreadable ranges.
+    """
+    angle_min = _scalar_float32(scan, "angle_min")
+    angle_max = _scalar_float32(scan, "angle_max")
+    angle_increment = _scalar_float32(scan, "angle_increment")
+    range_min = _scalar_float32(scan, "range_min")
+    range_max = _scalar_float32(scan, "range_max")
+    for name, value in (("angle_min", angle_min), ("angle_max", angle_max), ("angle_increment", angle_increment)):
+        if not np.isfinite(value):
+            raise SensorDataError(name, float(value), "is not finite")
+    if angle_increment == 0:
+        raise SensorDataError("angle_increment", 0.0, "is zero")
+    ranges = _ranges_array(scan.ranges)
+    n = ranges.shape[0]
+
+    if inf_is_valid:
+        replace = ~np.isfinite(ranges) & (ranges > 0)
+        if replace.any():
+            ranges = ranges.copy()
+            ranges[replace] = range_max - _INF_EPSILON
+
+    # float32 against float32 (range_max promoted to double compares the same)
+    with np.errstate(invalid="ignore"):
+        keep = np.flatnonzero((ranges < range_max) & (ranges >= range_min))
+    cos_a, sin_a = _kernels.scan_cos_sin(float(angle_min), float(angle_increment), n)
+    kept = ranges[keep].astype(np.float64)
+    points = np.zeros((keep.shape[0], 3), dtype=np.float32)
+    points[:, 0] = kept * cos_a[keep]
+    points[:, 1] = kept * sin_a[keep]
+    if high_fidelity and n == 1 and keep.shape[0]:
+        points[:] = np.nan
+    return points
+
+
+# --------------------------------------------------------------------------
+# PointCloud2
+
+
+def _buffer_bytes(data):
+    """The message's uint8[] as a 1-D uint8 array (no copy for bytes-likes)."""
+    if isinstance(data, np.ndarray):
+        if data.dtype != np.uint8:
+            data = np.ascontiguousarray(data).view(np.uint8)
+        return data.reshape(-1)
+    if isinstance(data, (bytes, bytearray, memoryview)):
+        return np.frombuffer(data, dtype=np.uint8)
+    try:
+        return np.asarray(data, dtype=np.uint8).reshape(-1)
+    except (TypeError, ValueError, OverflowError):
+        raise SensorDataError("data", type(data).__name__, "is not a byte buffer") from None
+
+
+def _uint_field(msg, name):
+    value = getattr(msg, name)
+    try:
+        number = operator.index(value)
+    except TypeError:
+        if isinstance(value, float) and value.is_integer():
+            number = int(value)
+        else:
+            raise SensorDataError(name, repr(value), "is not an integer") from None
+    if number < 0:
+        raise SensorDataError(name, number, "is negative")
+    return number
+
+
+def point_cloud2_to_points(cloud):
+    """Decode a PointCloud2's x, y, z: (height * width, 3) float32, row by row.
+
+    The first field named x (y, z) is used, as PointCloud2Iterator does; it
+    must be FLOAT32. Big-endian data is read as such. Rows are row_step
+    bytes apart (padding after the last point of a row is skipped), points
+    point_step bytes apart. NaN points are kept.
+
+    Raises SensorDataError for a missing or non-FLOAT32 x/y/z field, a
+    point_step too small for the fields, a row_step shorter than a row of
+    points, or data shorter than height * row_step.
+    """
+    height = _uint_field(cloud, "height")
+    width = _uint_field(cloud, "width")
+    point_step = _uint_field(cloud, "point_step")
+    row_step = _uint_field(cloud, "row_step")
+    fields = list(cloud.fields)
+    big_endian = bool(getattr(cloud, "is_bigendian", False))
+
+    offsets = []
+    for axis in _XYZ:
+        field = next((f for f in fields if f.name == axis), None)
+        if field is None:
+            names = ",".join(str(f.name) for f in fields)
+            raise SensorDataError("fields", "[%s]" % names, "has no field named %s" % axis)
+        if int(field.datatype) != FLOAT32:
+            raise SensorDataError("fields[%s].datatype" % axis, int(field.datatype), "is not FLOAT32 (7)")
+        offset = int(field.offset)
+        if offset < 0 or offset + 4 > point_step:
+            raise SensorDataError("point_step", point_step,
+                                  "is too small for field %s at offset %d" % (axis, offset))
+        offsets.append(offset)
+
+    count = height * width
+    if count == 0:
+        return np.zeros((0, 3), dtype=np.float32)
+    if row_step < width * point_step:
+        raise SensorDataError("row_step", row_step,
+                              "is shorter than width * point_step = %d" % (width * point_step))
+    raw = _buffer_bytes(cloud.data)
+    needed = height * row_step
+    if raw.shape[0] < needed:
+        raise SensorDataError("data", "%d bytes" % raw.shape[0],
+                              "is shorter than height * row_step = %d bytes" % needed)
+
+    scalar = np.dtype(">f4" if big_endian else "<f4")
+    layout = np.dtype({"names": list(_XYZ), "formats": [scalar] * 3, "offsets": offsets, "itemsize": point_step})
+    records = np.ndarray(shape=(height, width), dtype=layout, buffer=raw, offset=0,
+                         strides=(row_step, point_step))
+    points = np.empty((count, 3), dtype=np.float32)
+    for column, axis in enumerate(_XYZ):
+        points[:, column] = records[axis].reshape(count)
+    return points
+
+
+# --------------------------------------------------------------------------
+# PointCloud (legacy)
+
+
+def point_cloud_to_points(cloud):
+    """A sensor_msgs/PointCloud's points (Point32 x, y, z): (N, 3) float32.
+
+    As sensor_msgs::convertPointCloudToPointCloud2 keeps them (channels do
+    not change x, y, z). `points` may also be an (N, 3) array already.
+    """
+    points = cloud.points
+    if isinstance(points, np.ndarray):
+        arr = np.asarray(points, dtype=np.float32)
+        if arr.ndim != 2 or arr.shape[1] != 3:
+            raise SensorDataError("points", "shape %s" % (arr.shape,), "is not (N, 3)")
+        return np.ascontiguousarray(arr)
+    n = len(points)
+    # attrgetter + chain run in C: no Python bytecode per point
+    try:
+        flat = np.fromiter(itertools.chain.from_iterable(map(operator.attrgetter("x", "y", "z"), points)),
+                           dtype=np.float32, count=3 * n)
+    except AttributeError as error:
+        raise SensorDataError("points", "%d entries" % n, "an entry lacks x, y or z (%s)" % error) from None
+    except (TypeError, ValueError):
+        raise SensorDataError("points", "%d entries" % n, "an entry has a non-numeric coordinate") from None
+    return flat.reshape(n, 3)

@@ -1,0 +1,256 @@
+"""Tests of ros/conversions.py: numpy <-> message conversions and the zero-copy
+numpy_msg serialization (these tests import message classes, no master needed)."""
+
+import io
+import math
+import time
+
+import genpy
+import numpy as np
+import pytest
+from geometry_msgs.msg import PoseStamped
+from map_msgs.msg import OccupancyGridUpdate
+from nav_msgs.msg import OccupancyGrid
+
+from costmap_2d_py.costmap_2d import Costmap2D
+from costmap_2d_py.host import InMemoryHost
+from costmap_2d_py.maps import MapDataError
+from costmap_2d_py.ros import conversions
+from costmap_2d_py.ros.publisher import Costmap2DPublisher, translate_costs
+
+# genpy's generated serialize_numpy calls ndarray.tostring(), deprecated in numpy 1.24
+pytestmark = pytest.mark.filterwarnings("ignore:tostring:DeprecationWarning")
+
+COSTMAP_2D_VOXEL_GRID_MD5 = "48a040827e1322073d78ece5a497029c"  # costmap_2d/VoxelGrid's
+
+
+def serialize(msg):
+    buff = io.BytesIO()
+    msg.serialize(buff)
+    return buff.getvalue()
+
+
+def deserialize(cls, data):
+    msg = cls()
+    msg.deserialize(data)
+    return msg
+
+
+# -- stamps ------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("seconds, expected", [
+    (0.0, (0, 0)), (1014.6, (1014, 600000000)), (1000.2, (1000, 200000000)),
+    (1.9999999999, (2, 0)), (5, (5, 0)), (1.5e-9, (0, 2)),
+])
+def test_to_time(seconds, expected):
+    stamp = conversions.to_time(seconds)
+    assert isinstance(stamp, genpy.Time) and (stamp.secs, stamp.nsecs) == expected
+
+
+def test_to_time_keeps_time_objects_and_refuses_bad_values():
+    stamp = conversions.to_time(genpy.Time(3, 7))
+    assert (stamp.secs, stamp.nsecs) == (3, 7)
+    assert conversions.to_sec(genpy.Time(3, 500000000)) == 3.5
+    for bad in (-1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError):
+            conversions.to_time(bad)
+
+
+# -- occupancy grids --------------------------------------------------------------
+
+
+def test_array_to_occupancy_grid_is_zero_copy():
+    data = np.arange(12, dtype=np.int8).reshape(3, 4)
+    msg = conversions.array_to_occupancy_grid(data, 0.05, -1.5, 2.25, "map", 12.5)
+    assert isinstance(msg, OccupancyGrid)
+    assert (msg.header.frame_id, msg.header.stamp.secs, msg.header.stamp.nsecs) == ("map", 12, 500000000)
+    assert (msg.info.width, msg.info.height, msg.info.resolution) == (4, 3, 0.05)
+    assert (msg.info.origin.position.x, msg.info.origin.position.y) == (-1.5, 2.25)
+    assert msg.info.origin.orientation.w == 1.0
+    assert msg.data.dtype == np.int8 and np.shares_memory(msg.data, data)
+    with pytest.raises(ValueError):
+        conversions.array_to_occupancy_grid(data.reshape(-1), 0.05, 0, 0)
+
+
+def test_occupancy_grid_to_array_from_both_kinds_of_message():
+    data = (np.arange(20) % 101 - 1).astype(np.int8).reshape(4, 5)
+    wire = serialize(conversions.array_to_occupancy_grid(data, 0.1, 0.0, 0.0, "map", 1.0))
+    plain = deserialize(OccupancyGrid, wire)
+    fast = deserialize(conversions.NumpyOccupancyGrid, wire)
+    assert isinstance(plain.data, tuple)
+    np.testing.assert_array_equal(conversions.occupancy_grid_to_array(plain), data)
+    array = conversions.occupancy_grid_to_array(fast)
+    np.testing.assert_array_equal(array, data)
+    assert array.dtype == np.int8 and np.shares_memory(array, fast.data)
+    plain.info.width = 6
+    with pytest.raises(MapDataError):
+        conversions.occupancy_grid_to_array(plain)
+
+
+def test_numpy_msg_round_trip_of_a_4000_by_4000_grid(capsys):
+    """The publisher's grid through to_message, serialized and read back, both
+    with numpy_msg and with the plain genpy class; prints the times."""
+    size = 4000
+    host = InMemoryHost("/costmap_node/costmap", now=1014.6)
+    costmap = Costmap2D(size, size, 0.05, -100.0, -100.0)
+    rng = np.random.default_rng(7)
+    costmap.costmap[:] = rng.integers(0, 256, size=(size, size), dtype=np.uint8)
+    host.subscribe("costmap", "nav_msgs/OccupancyGrid", lambda m: None)
+    publisher = Costmap2DPublisher(host, costmap, "map", "costmap", convert=conversions.to_message)
+    assert publisher.publish_costmap() == "full"
+    msg = host.publication("costmap").messages[0]
+    assert isinstance(msg, conversions.NumpyOccupancyGrid)
+
+    t0 = time.perf_counter()
+    wire = serialize(msg)
+    t_numpy = time.perf_counter() - t0
+    assert len(wire) == size * size + 99
+
+    back = deserialize(conversions.NumpyOccupancyGrid, wire)
+    assert back.header.frame_id == "map"
+    assert (back.header.stamp.secs, back.header.stamp.nsecs) == (1014, 600000000)
+    assert back.info.resolution == msg.info.resolution == float(np.float32(0.05))
+    assert (back.info.width, back.info.height) == (size, size)
+    assert back.info.origin.position.x == msg.info.origin.position.x == (-100.0 + 0.025) - 0.025
+    assert back.info.origin.orientation.w == 1.0
+    np.testing.assert_array_equal(back.data, translate_costs(costmap.costmap).reshape(-1))
+
+    # the same bytes as genpy's element-by-element path
+    plain = OccupancyGrid(header=msg.header, info=msg.info)
+    plain.data = msg.data.tolist()
+    t0 = time.perf_counter()
+    plain_wire = serialize(plain)
+    t_plain = time.perf_counter() - t0
+    assert plain_wire == wire
+    with capsys.disabled():
+        print("\n4000x4000 OccupancyGrid serialize: numpy_msg %.3f s, plain genpy (data as list) %.3f s"
+              % (t_numpy, t_plain))
+
+
+def test_update_messages():
+    window = np.array([[0, 99, 100], [-1, 1, 98]], dtype=np.int8)
+    msg = conversions.occupancy_grid_update(3, 4, window, "odom", 7.25)
+    assert isinstance(msg, OccupancyGridUpdate)
+    assert (msg.x, msg.y, msg.width, msg.height) == (3, 4, 3, 2)
+    assert np.shares_memory(msg.data, window)
+    back = deserialize(conversions.NumpyOccupancyGridUpdate, serialize(msg))
+    x, y, array = conversions.occupancy_grid_update_to_array(back)
+    assert (x, y) == (3, 4)
+    np.testing.assert_array_equal(array, window)
+    plain = deserialize(OccupancyGridUpdate, serialize(msg))
+    assert plain.data == (0, 99, 100, -1, 1, 98)
+    assert (plain.header.frame_id, plain.header.stamp.secs, plain.header.stamp.nsecs) == ("odom", 7, 250000000)
+
+
+def test_publisher_update_through_to_message():
+    host = InMemoryHost("/n/costmap", now=3.0)
+    costmap = Costmap2D(6, 5, 0.1, 0.0, 0.0)
+    costmap.costmap[2:4, 1:4] = 254
+    host.subscribe("costmap", "nav_msgs/OccupancyGrid", lambda m: None)
+    publisher = Costmap2DPublisher(host, costmap, "odom", "costmap", convert=conversions.to_message)
+    publisher.publish_costmap()
+    publisher.update_bounds(1, 4, 2, 4)
+    publisher.publish_costmap()
+    update = host.publication("costmap_updates").messages[0]
+    assert isinstance(update, conversions.NumpyOccupancyGridUpdate)
+    plain = deserialize(OccupancyGridUpdate, serialize(update))
+    assert (plain.x, plain.y, plain.width, plain.height) == (1, 2, 3, 2)
+    assert plain.data == (100,) * 6 and plain.header.frame_id == "odom"
+
+
+def test_to_message_dispatch():
+    real = OccupancyGrid()
+    assert conversions.to_message("nav_msgs/OccupancyGrid", real) is real
+    with pytest.raises(ValueError) as info:
+        conversions.to_message("sensor_msgs/Image", object())
+    assert "map_msgs/OccupancyGridUpdate" in str(info.value)
+
+
+# -- polygons and poses -----------------------------------------------------------
+
+
+def test_polygon_stamped_from_a_footprint():
+    footprint = np.array([[-0.325, -0.325], [-0.325, 0.325], [0.325, 0.325], [0.46, 0.0], [0.325, -0.325]])
+    msg = conversions.polygon_stamped(footprint, "map", 1000.2)
+    assert msg.header.frame_id == "map" and (msg.header.stamp.secs, msg.header.stamp.nsecs) == (1000, 200000000)
+    assert [(p.x, p.y, p.z) for p in msg.polygon.points] == [(x, y, 0.0) for x, y in footprint.tolist()]
+    back = deserialize(type(msg), serialize(msg))
+    # Point32 is float32 on the wire
+    np.testing.assert_array_equal(conversions.polygon_to_array(back), footprint.astype(np.float32).astype(np.float64))
+    np.testing.assert_array_equal(conversions.polygon_to_array(msg.polygon), footprint)
+
+
+def test_point32_list_shapes():
+    points = conversions.points_to_point32_list([[1.0, 2.0, 3.0]])
+    assert [(p.x, p.y, p.z) for p in points] == [(1.0, 2.0, 3.0)]
+    assert conversions.points_to_point32_list(np.zeros((0, 2))) == []
+    assert conversions.point32_list_to_array([]).shape == (0, 2)
+    with pytest.raises(ValueError):
+        conversions.points_to_point32_list([1.0, 2.0])
+
+
+@pytest.mark.parametrize("yaw", [0.0, 0.3, -1.2, math.pi / 2, 3.0, -3.0])
+def test_pose_stamped_to_xy_yaw(yaw):
+    msg = PoseStamped()
+    msg.pose.position.x, msg.pose.position.y = 1.5, -2.0
+    msg.pose.orientation.z, msg.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+    x, y, got = conversions.pose_stamped_to_xy_yaw(msg)
+    assert (x, y) == (1.5, -2.0)
+    assert got == pytest.approx(yaw, abs=1e-15)
+    # tf2::getYaw normalizes: a scaled quaternion has the same yaw
+    msg.pose.orientation.z *= 3.0
+    msg.pose.orientation.w *= 3.0
+    assert conversions.pose_stamped_to_xy_yaw(msg.pose)[2] == pytest.approx(yaw, abs=1e-15)
+
+
+def test_yaw_gimbal_lock_branches():
+    s = math.sqrt(0.5)
+    # pitch +90 deg: sarg = 1, tf2 takes 2 * atan2(y, x)
+    assert conversions.quaternion_to_yaw(0.0, s, 0.0, s) == 2 * math.atan2(s, 0.0) == math.pi
+    # pitch -90 deg: sarg = -1, tf2 takes -2 * atan2(y, x)
+    assert conversions.quaternion_to_yaw(0.0, -s, 0.0, s) == -2 * math.atan2(-s, 0.0) == math.pi
+
+
+# -- voxel grids --------------------------------------------------------------------
+
+
+def test_voxel_grid_class_matches_costmap_2d():
+    cls = conversions.voxel_grid_class()
+    assert cls._type == "costmap_2d_py/VoxelGrid"
+    assert cls._md5sum == COSTMAP_2D_VOXEL_GRID_MD5
+    assert cls.__slots__ == ["header", "data", "origin", "resolutions", "size_x", "size_y", "size_z"]
+
+
+def test_voxel_grid_generated_from_the_msg_file():
+    cls = conversions._generate_voxel_grid_class()
+    assert cls._md5sum == COSTMAP_2D_VOXEL_GRID_MD5
+    assert "MSG: geometry_msgs/Point32" in cls._full_text
+
+
+def test_voxel_grid_message_round_trip():
+    columns = np.array([[0, 1, 2], [2 ** 31, 2 ** 32 - 1, 7]], dtype=np.uint32)
+    msg = conversions.voxel_grid_message({
+        "frame_id": "odom", "stamp": 1000.4, "data": columns, "origin": (-2.5, -2.5, 0.0),
+        "resolutions": (0.05, 0.05, 0.2), "size_x": 3, "size_y": 2, "size_z": 10,
+    })
+    assert msg.data.dtype == np.uint32 and np.shares_memory(msg.data, columns)
+    back = deserialize(conversions.voxel_grid_class(), serialize(msg))
+    assert back.header.frame_id == "odom" and (back.header.stamp.secs, back.header.stamp.nsecs) == (1000, 400000000)
+    assert back.data.tolist() == [0, 1, 2, 2 ** 31, 2 ** 32 - 1, 7]
+    assert (back.origin.x, back.origin.y, back.origin.z) == (-2.5, -2.5, 0.0)
+    assert (back.resolutions.x, back.resolutions.y, back.resolutions.z) == (0.05, 0.05, 0.2)
+    assert (back.size_x, back.size_y, back.size_z) == (3, 2, 10)
+
+
+def test_voxel_grid_message_header_form_and_size_check():
+    voxel = {"header": {"frame_id": "base", "stamp": genpy.Time(5, 6)}, "data": np.zeros(4, np.uint32),
+             "origin": {"x": 1.0, "y": 2.0, "z": 3.0}, "resolutions": [0.1, 0.1, 0.1],
+             "size_x": 2, "size_y": 2, "size_z": 16}
+    msg = conversions.voxel_grid_message(voxel)
+    assert (msg.header.frame_id, msg.header.stamp.secs, msg.header.stamp.nsecs) == ("base", 5, 6)
+    assert (msg.origin.x, msg.origin.y, msg.origin.z) == (1.0, 2.0, 3.0)
+    assert conversions.to_message("costmap_2d_py/VoxelGrid", voxel).size_z == 16
+    voxel["size_x"] = 3
+    with pytest.raises(ValueError):
+        conversions.voxel_grid_message(voxel)

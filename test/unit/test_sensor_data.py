@@ -1,0 +1,271 @@
+"""sensor_data: LaserScan projection (laser_geometry's), PointCloud2 / PointCloud decoding, stamps."""
+
+import math
+import struct
+from types import SimpleNamespace as NS
+
+import numpy as np
+import pytest
+
+from costmap_2d_py import sensor_data
+from costmap_2d_py.sensor_data import SensorDataError
+
+
+def make_scan(ranges, angle_min=-2.35619449, angle_increment=0.004363323, range_min=0.05, range_max=6.0,
+              time_increment=0.0, stamp=1000.0, frame="base_laser", angle_max=None):
+    n = len(ranges)
+    if angle_max is None:
+        angle_max = angle_min + (n - 1) * angle_increment
+    return NS(header=NS(frame_id=frame, stamp=stamp, seq=0), angle_min=angle_min, angle_max=angle_max,
+              angle_increment=angle_increment, time_increment=time_increment, scan_time=0.1,
+              range_min=range_min, range_max=range_max, ranges=list(ranges), intensities=[])
+
+
+def libm_projection(scan):
+    """laser_geometry's projectLaser_, beam by beam with libm (math.cos), for comparison."""
+    f32 = np.float32
+    angle_min = float(f32(scan.angle_min))
+    increment = float(f32(scan.angle_increment))
+    out = []
+    for i, r in enumerate(scan.ranges):
+        r32 = f32(r)
+        if r32 < f32(scan.range_max) and r32 >= f32(scan.range_min):
+            angle = angle_min + float(i) * increment
+            out.append((f32(float(r32) * math.cos(angle)), f32(float(r32) * math.sin(angle)), f32(0.0)))
+    return np.array(out, dtype=np.float32).reshape(-1, 3)
+
+
+# -- LaserScan ------------------------------------------------------------------------
+def test_projection_matches_libm_beam_by_beam():
+    # 1081 beams over 270 degrees, as in the conformance bags
+    rng = np.random.default_rng(7)
+    ranges = rng.uniform(0.1, 5.9, 1081).astype(np.float32).tolist()
+    scan = make_scan(ranges)
+    points = sensor_data.laser_scan_to_points(scan)
+    expected = libm_projection(scan)
+    assert points.dtype == np.float32 and points.shape == (1081, 3)
+    assert np.array_equal(points.view(np.uint32), expected.view(np.uint32))
+
+
+def test_beam_directions_use_libm_not_numpy():
+    # numpy's vectorised float64 cos/sin may differ from libm in the last bit;
+    # laser_geometry uses libm, so the kernel must give math.cos / math.sin exactly.
+    angle_min = float(np.float32(-3.0))
+    increment = float(np.float32(0.001))
+    cos_a, sin_a = sensor_data._kernels.scan_cos_sin(angle_min, increment, 6000)
+    angles = [angle_min + float(i) * increment for i in range(6000)]
+    assert cos_a.tolist() == [math.cos(a) for a in angles]
+    assert sin_a.tolist() == [math.sin(a) for a in angles]
+
+
+def test_range_cutoff_is_strictly_below_range_max():
+    scan = make_scan([6.0, 5.999, 0.05, 0.0499, float("nan"), float("inf"), -float("inf"), 1.0],
+                     angle_min=0.0, angle_increment=0.1)
+    points = sensor_data.laser_scan_to_points(scan)
+    # kept: 5.999 (beam 1), 0.05 == range_min (beam 2), 1.0 (beam 7)
+    kept_ranges = np.hypot(points[:, 0].astype(np.float64), points[:, 1].astype(np.float64))
+    assert points.shape == (3, 3)
+    assert kept_ranges == pytest.approx([5.999, 0.05, 1.0], abs=1e-6)
+    assert np.all(points[:, 2] == 0.0)
+    # beam 7 is at angle 0.7 (float32 increment promoted to double)
+    angle = float(np.float32(0.0)) + 7.0 * float(np.float32(0.1))
+    assert points[2, 0] == np.float32(1.0 * math.cos(angle))
+    assert points[2, 1] == np.float32(1.0 * math.sin(angle))
+
+
+def test_inf_is_valid_turns_positive_inf_into_range_max_minus_a_tenth_of_a_millimetre():
+    scan = make_scan([float("inf"), -float("inf"), float("nan"), 2.0], angle_min=0.0, angle_increment=0.5,
+                     range_max=4.0)
+    assert sensor_data.laser_scan_to_points(scan).shape == (1, 3)
+    points = sensor_data.laser_scan_to_points(scan, inf_is_valid=True)
+    assert points.shape == (2, 3)
+    replaced = float(np.float32(4.0) - np.float32(0.0001))  # float32 arithmetic, as the reference
+    assert points[0, 0] == np.float32(replaced * math.cos(0.0))
+    assert points[0, 1] == np.float32(0.0)
+    assert replaced == pytest.approx(3.9999, abs=1e-6) and replaced < 4.0
+
+
+def test_ranges_length_decides_the_beam_count():
+    # angle_max says 3 beams, ranges holds 5: laser_geometry projects all 5
+    scan = make_scan([1.0] * 5, angle_min=0.0, angle_increment=0.25, angle_max=0.5)
+    points = sensor_data.laser_scan_to_points(scan)
+    assert points.shape == (5, 3)
+    assert points[4, 0] == np.float32(math.cos(4 * 0.25))
+
+
+def test_single_beam_scan_is_nan_in_the_high_fidelity_path():
+    # transformLaserScanToPointCloud interpolates by index / (n - 1) = 0 / 0
+    scan = make_scan([1.0], angle_min=0.0, angle_increment=0.1)
+    assert np.all(np.isnan(sensor_data.laser_scan_to_points(scan)))
+    low = sensor_data.laser_scan_to_points(scan, high_fidelity=False)
+    assert low.tolist() == [[1.0, 0.0, 0.0]]
+
+
+@pytest.mark.parametrize("field, kwargs", [
+    ("angle_increment", {"angle_increment": 0.0, "angle_max": 1.0}),
+    ("angle_increment", {"angle_increment": float("nan"), "angle_max": 1.0}),
+    ("angle_min", {"angle_min": float("inf")}),
+    ("angle_max", {"angle_max": float("nan")}),
+])
+def test_bad_angles_are_rejected(field, kwargs):
+    scan = make_scan([1.0, 2.0], **kwargs)
+    with pytest.raises(SensorDataError) as info:
+        sensor_data.laser_scan_to_points(scan)
+    assert info.value.field == field
+
+
+def test_scan_duration_out_of_ros_time_range_is_rejected():
+    sensor_data.check_scan_duration(make_scan([1.0] * 10, time_increment=1e-4))
+    with pytest.raises(SensorDataError) as info:
+        sensor_data.check_scan_duration(make_scan([1.0] * 10, time_increment=float("nan")))
+    assert info.value.field == "time_increment"
+    with pytest.raises(SensorDataError):
+        # the last beam before t = 0
+        sensor_data.check_scan_duration(make_scan([1.0] * 10, time_increment=-200.0))
+    with pytest.raises(SensorDataError):
+        sensor_data.check_scan_duration(make_scan([1.0] * 3, time_increment=2e9))
+
+
+def test_ranges_as_numpy_array():
+    ranges = np.array([1.0, 2.0, 3.0], dtype=np.float32)
+    scan = make_scan([0.0], angle_min=0.0, angle_increment=0.5)
+    scan.ranges = ranges
+    points = sensor_data.laser_scan_to_points(scan)
+    assert points.shape == (3, 3)
+    assert points[1, 0] == np.float32(2.0 * math.cos(0.5))
+
+
+# -- PointCloud2 ---------------------------------------------------------------------
+def field(name, offset, datatype=sensor_data.FLOAT32, count=1):
+    return NS(name=name, offset=offset, datatype=datatype, count=count)
+
+
+def make_cloud2(points, fields=None, point_step=16, row_padding=0, height=1, big_endian=False, data_type=bytes,
+                extra=None):
+    """Pack (N, 3) points (x, y, z at offsets 0, 4, 8; `extra` float at 12) in rows of N // height."""
+    points = np.asarray(points, dtype=np.float32).reshape(-1, 3)
+    width = points.shape[0] // height if height else 0
+    if fields is None:
+        fields = [field("x", 0), field("y", 4), field("z", 8), field("intensity", 12)]
+    endian = ">" if big_endian else "<"
+    row_step = width * point_step + row_padding
+    buf = bytearray(b"\xab" * (row_step * height))
+    for k, (x, y, z) in enumerate(points):
+        row, col = divmod(k, width)
+        base = row * row_step + col * point_step
+        struct.pack_into(endian + "fff", buf, base, x, y, z)
+        if point_step >= 16:
+            struct.pack_into(endian + "f", buf, base + 12, 7.0 if extra is None else extra)
+    return NS(header=NS(frame_id="cam", stamp=5.0), height=height, width=width, fields=fields,
+              is_bigendian=big_endian, point_step=point_step, row_step=row_step, is_dense=False,
+              data=data_type(buf))
+
+
+def test_cloud2_structured_decoding_with_extra_fields():
+    pts = [[1.5, -2.25, 0.125], [3.0, 4.0, 5.0], [-0.5, 0.0, 1e-3]]
+    cloud = make_cloud2(pts, point_step=16)
+    out = sensor_data.point_cloud2_to_points(cloud)
+    assert out.dtype == np.float32 and out.shape == (3, 3)
+    assert np.array_equal(out, np.asarray(pts, dtype=np.float32))
+
+
+def test_cloud2_fields_at_other_offsets_and_a_wide_point_step():
+    pts = np.array([[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]], dtype=np.float32)
+    # z first, then x, then y; 32-byte points
+    fields = [field("z", 0), field("x", 4), field("y", 8), field("rgb", 12)]
+    buf = bytearray(64)
+    for k, (x, y, z) in enumerate(pts):
+        struct.pack_into("<fff", buf, 32 * k, z, x, y)
+    cloud = NS(header=NS(frame_id="cam", stamp=0.0), height=1, width=2, fields=fields, is_bigendian=False,
+               point_step=32, row_step=64, data=bytes(buf))
+    assert np.array_equal(sensor_data.point_cloud2_to_points(cloud), pts)
+
+
+def test_cloud2_row_step_padding_is_skipped():
+    pts = np.arange(24, dtype=np.float32).reshape(8, 3)
+    cloud = make_cloud2(pts, point_step=16, row_padding=12, height=2)
+    assert cloud.row_step == 4 * 16 + 12
+    assert np.array_equal(sensor_data.point_cloud2_to_points(cloud), pts)
+
+
+def test_cloud2_big_endian_is_decoded():
+    pts = [[1.25, -7.5, 3.0625]]
+    cloud = make_cloud2(pts, big_endian=True)
+    assert sensor_data.point_cloud2_to_points(cloud).tolist() == pts
+
+
+def test_cloud2_nan_points_are_kept_and_empty_is_fine():
+    cloud = make_cloud2([[float("nan"), 1.0, 2.0], [1.0, 2.0, 3.0]])
+    out = sensor_data.point_cloud2_to_points(cloud)
+    assert out.shape == (2, 3) and math.isnan(out[0, 0]) and out[1].tolist() == [1.0, 2.0, 3.0]
+    empty = make_cloud2(np.zeros((0, 3)), height=1)
+    assert sensor_data.point_cloud2_to_points(empty).shape == (0, 3)
+
+
+@pytest.mark.parametrize("kind", [bytes, bytearray, list, np.array])
+def test_cloud2_data_containers(kind):
+    cloud = make_cloud2([[1.0, 2.0, 3.0]])
+    raw = bytes(cloud.data)
+    cloud.data = kind(list(raw)) if kind in (list,) else (np.frombuffer(raw, np.uint8) if kind is np.array
+                                                           else kind(raw))
+    assert sensor_data.point_cloud2_to_points(cloud).tolist() == [[1.0, 2.0, 3.0]]
+
+
+def test_cloud2_truncated_data_is_an_error():
+    cloud = make_cloud2([[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]])
+    cloud.data = cloud.data[:-1]
+    with pytest.raises(SensorDataError) as info:
+        sensor_data.point_cloud2_to_points(cloud)
+    assert info.value.field == "data" and "31 bytes" in str(info.value)
+
+
+def test_cloud2_missing_or_mistyped_fields_are_errors():
+    cloud = make_cloud2([[1.0, 2.0, 3.0]], fields=[field("x", 0), field("y", 4), field("intensity", 8)])
+    with pytest.raises(SensorDataError) as info:
+        sensor_data.point_cloud2_to_points(cloud)
+    assert info.value.field == "fields" and "z" in info.value.reason
+
+    cloud = make_cloud2([[1.0, 2.0, 3.0]], fields=[field("x", 0), field("y", 4, sensor_data.FLOAT64), field("z", 8)])
+    with pytest.raises(SensorDataError) as info:
+        sensor_data.point_cloud2_to_points(cloud)
+    assert info.value.field == "fields[y].datatype" and info.value.value == sensor_data.FLOAT64
+
+
+def test_cloud2_point_step_and_row_step_too_small_are_errors():
+    cloud = make_cloud2([[1.0, 2.0, 3.0]], point_step=12)
+    cloud.point_step = 10
+    with pytest.raises(SensorDataError) as info:
+        sensor_data.point_cloud2_to_points(cloud)
+    assert info.value.field == "point_step" and info.value.value == 10
+
+    cloud = make_cloud2([[1.0, 2.0, 3.0], [1.0, 2.0, 3.0]])
+    cloud.row_step = 16
+    with pytest.raises(SensorDataError) as info:
+        sensor_data.point_cloud2_to_points(cloud)
+    assert info.value.field == "row_step"
+
+
+# -- PointCloud (legacy) -------------------------------------------------------------------
+def test_legacy_point_cloud_points():
+    pts = [NS(x=1.5, y=2.0, z=-0.25), NS(x=float(np.float32(0.1)), y=0.0, z=3.0)]
+    cloud = NS(header=NS(frame_id="f", stamp=0.0), points=pts, channels=[NS(name="x", values=[9.0, 9.0])])
+    out = sensor_data.point_cloud_to_points(cloud)
+    assert out.dtype == np.float32
+    assert out.tolist() == [[1.5, 2.0, -0.25], [float(np.float32(0.1)), 0.0, 3.0]]
+    assert sensor_data.point_cloud_to_points(NS(points=[])).shape == (0, 3)
+
+
+def test_legacy_point_cloud_with_a_broken_point():
+    cloud = NS(points=[NS(x=1.0, y=2.0, z=3.0), NS(x=1.0, y=2.0)])
+    with pytest.raises(SensorDataError) as info:
+        sensor_data.point_cloud_to_points(cloud)
+    assert info.value.field == "points"
+
+
+# -- stamps ----------------------------------------------------------------------------------
+def test_stamps():
+    assert sensor_data.sec_to_nsec(1000.1) == 1000100000000
+    assert sensor_data.sec_to_nsec(-0.5) == -500000000
+    assert sensor_data.stamp_to_nsec(NS(secs=12, nsecs=345)) == 12000000345
+    assert sensor_data.stamp_to_sec(NS(secs=12, nsecs=500000000)) == 12.5
+    assert sensor_data.nsec_to_sec(1000100000000) == 1000.0 + 1e-9 * 100000000.0
