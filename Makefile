@@ -47,6 +47,7 @@ APT_PACKAGES := \
 	python3-laser-geometry \
 	python3-dynamic-reconfigure libdynamic-reconfigure-config-init-mutex-dev \
 	python3-numpy python3-numba python3-yaml python3-pil python3-tqdm \
+	python3-visualization-msgs ros-visualization-msgs \
 	python3-pytest
 
 .PHONY: deps build unit rostest run-unit run-rostest test demo bench clean
@@ -144,13 +145,17 @@ test: deps build
 	echo "total: $$passed passed, $$failed failed$$([ $$skipped -eq 0 ] || echo ", $$skipped skipped")"; \
 	[ $$unit_rc -eq 0 ] && [ $$rostest_rc -eq 0 ]
 
+# `make demo [DEMO_SECONDS=20] [RVIZ=1]`: see scripts/run_demo (ros/demo.py).
+DEMO_SECONDS ?= 20
+RVIZ ?= 0
 demo: build
-	@bash -c '$(IN_DEVEL) cd $(CURDIR) && scripts/run_demo'
+	@bash -c '$(IN_DEVEL) cd $(CURDIR) && DEMO_SECONDS=$(DEMO_SECONDS) RVIZ=$(RVIZ) scripts/run_demo'
 
-# Benchmarks print figures; they are not tests. An empty bench/ is fine.
+# Benchmarks print figures; they are not tests. One table on stdout, also
+# written to build/bench/results.md (each suite's log: build/bench/<suite>.log).
+# BENCH_ARGS is passed on, e.g. make bench BENCH_ARGS=--quick.
 bench: build
-	@bash -c '$(IN_DEVEL) cd $(CURDIR) && \
-	  shopt -s nullglob; for b in bench/*.py; do echo "=== $$b"; $(PY) "$$b"; done'
+	@bash -c '$(IN_DEVEL) cd $(CURDIR) && $(PY) bench/run_all.py $(BENCH_ARGS)'
 
 clean:
 	rm -rf build

@@ -1,9 +1,11 @@
 #!/usr/bin/python3
 """rostest node for pre_hydro.test and move_base_legacy.test: pre-Hydro parameters, migrated and served.
 
-The .test file gives, in the private parameter ~costmaps, one entry per
-costmap namespace with what the parameter server must show once the node
-has started (costmap_2d's loadOldParameters + copyParentParameters):
+The .test file gives, in the private parameter ~costmaps, a list with one
+entry per costmap: its namespace `ns` (a list, not a mapping keyed by
+namespace: roslaunch would set a key starting with "/" as a global
+parameter) and what the parameter server must show once the node has
+started (costmap_2d's loadOldParameters + copyParentParameters):
 
   plugins  the exact `plugins` list written
   moved    parameter (relative to the costmap) -> value, after the move
@@ -64,11 +66,12 @@ class MigrationTest(unittest.TestCase):
 
     def each_costmap(self):
         self.assertTrue(self.expectations, "no costmaps to check in ~costmaps")
-        for ns in sorted(self.expectations):
+        for expected in self.expectations:
+            ns = expected["ns"]
             # The node writes `plugins` before it loads the first layer.
             self.assertTrue(wait_for(lambda: rospy.has_param(ns + "/plugins"), 120.0),
                             "%s/plugins never appeared" % ns)
-            yield ns, self.expectations[ns]
+            yield ns, expected
 
     def test_1_plugins_written(self):
         for ns, expected in self.each_costmap():

@@ -9,7 +9,6 @@ footprint rules, the plugin names, the stop/pause life cycle.
 
 import math
 import os
-import threading
 import time
 from types import SimpleNamespace as NS
 

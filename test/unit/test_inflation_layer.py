@@ -868,3 +868,29 @@ def test_distance_transform_gives_the_nearest_seed_cost():
         # On this map the two modes differ only where the wavefront's first
         # claimant is not the nearest seed; they agree on most cells.
         assert count_values_array(ref == dt, True) > 0.99 * ref.size
+
+
+def test_propagation_pool_is_kept_when_small_and_released_when_large(monkeypatch):
+    from costmap_2d_py.layers import inflation_layer
+
+    rng = np.random.default_rng(11)
+    grid = _random_grid(rng, 300, 250)
+    layer = _bare_layer(resolution=0.05, radius=0.55, size=10)
+    layer.layered_costmap.resize_map(300, 250, 0.05, 0, 0)
+    master = layer.layered_costmap.get_costmap()
+    expected = python_inflate(grid.copy(), (0, 0, 300, 250), 11, 0.05, layer.inscribed_radius, 10.0, False)
+
+    master.costmap[:, :] = grid
+    layer.update_costs(master, 0, 0, 300, 250)
+    assert np.array_equal(master.costmap, expected)
+    assert layer._pool is not None
+    grown = layer._pool_chunks
+    assert grown > 64  # it had to grow
+
+    monkeypatch.setattr(inflation_layer, "_POOL_KEEP_BYTES", 0)
+    for _ in range(2):
+        master.costmap[:, :] = grid
+        layer.update_costs(master, 0, 0, 300, 250)
+        assert np.array_equal(master.costmap, expected)
+        assert layer._pool is None
+        assert layer._pool_chunks == grown

@@ -11,8 +11,9 @@ Two propagations share one cost table:
   (the map iterator has already passed it). Here the finite set of possible
   distances (hypot(dx, dy) <= cell radius) is numbered once, `bin_table`
   maps (|dx|, |dy|) to a bin number, and each bin is a linked list of
-  fixed-size chunks taken from one preallocated pool, so the hot loop
-  allocates nothing and touches no Python object.
+  fixed-size chunks taken from one pool of flat int32 arrays, so the hot
+  loop allocates nothing and touches no Python object; when the pool may
+  run dry the loop pauses, the pool doubles, and the loop resumes.
 
 * `inflate_distance_transform` gives each cell the cost of its true nearest
   lethal seed (exact Euclidean distance transform, two separable passes in
@@ -253,6 +254,10 @@ def _propagate(
 
                 # Neighbours in the reference's order: left, up, right, down.
                 # A bin below b is one the reference has already passed.
+                # (A step changes dx^2 + dy^2 by an odd number, so the same
+                # bin is never hit; a step back towards the source lands on a
+                # cell already visited on every map tried. Both rules stay,
+                # as the reference has them.)
                 if x > 0 and not seen[index - 1]:
                     nb = bin_table[abs(x - 1 - sx), dy]
                     if nb >= b:

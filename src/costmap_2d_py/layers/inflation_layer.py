@@ -66,6 +66,11 @@ _CONFIG = {
 _PARALLEL_KERNEL_LOCK = threading.Lock()
 
 _INITIAL_POOL_CHUNKS = 64
+# A propagation pool up to this size is kept for the next cycle; a larger one
+# (a full inflation of a big map) is released, like the reference's
+# std::map, and only its size is remembered. Its pages are touched only as
+# far as a cycle uses them, so a big pool costs nothing to a small update.
+_POOL_KEEP_BYTES = 16 << 20
 
 
 class InflationLayer(Layer):
@@ -99,6 +104,7 @@ class InflationLayer(Layer):
         self._bin_table = None
         self._n_bins = 0
         self._pool = None
+        self._pool_chunks = _INITIAL_POOL_CHUNKS
 
     # -- life cycle ------------------------------------------------------------
     def on_initialize(self):
@@ -134,8 +140,11 @@ class InflationLayer(Layer):
         inflation_mode. New radius/factor: new caches and a full
         re-inflation; a change of enabled / inflate_unknown / mode: a full
         re-inflation."""
-        current = self._config or {}
-        merged = dict(current)
+        with self.inflation_access:
+            self._reconfigure(config)
+
+    def _reconfigure(self, config):
+        merged = dict(self._config or {})
         merged.update(config)
         inflation_radius = float(merged.get("inflation_radius", self.inflation_radius))
         cost_scaling_factor = float(merged.get("cost_scaling_factor", self.weight))
@@ -289,13 +298,14 @@ class InflationLayer(Layer):
             elif self._seen.size != n_cells:
                 self._warn("InflationLayer::updateCosts(): seen_ array size is wrong")
                 self._seen = np.zeros(n_cells, dtype=np.uint8)
-            if self._pool is None:
-                self._pool = kernels.new_chunk_pool(_INITIAL_POOL_CHUNKS)
-            self._pool = kernels.inflate_reference(
+            pool = self._pool if self._pool is not None else kernels.new_chunk_pool(self._pool_chunks)
+            pool = kernels.inflate_reference(
                 master, size_x, size_y, min_i, min_j, max_i, max_j, r,
                 self._bin_table, self.cached_costs, self._n_bins, bool(self.inflate_unknown), self._seen,
-                *self._pool,
+                *pool,
             )
+            self._pool_chunks = pool[1].size
+            self._pool = pool if pool[0].nbytes <= _POOL_KEEP_BYTES else None
 
     def _warn(self, text):
         if self.host is not None:

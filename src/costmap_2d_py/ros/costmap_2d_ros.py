@@ -181,7 +181,8 @@ class Costmap2DROS:
     global_host: a Host in the node's namespace (the reference's g_nh, where
         layers resolve topic names); default: the parent of `host`'s namespace.
     wait_for_transform: block in the constructor until the robot pose can be
-        looked up, as the reference does; False for replay / offline use.
+        looked up, as the reference does; False for replay / offline use
+        (on an offline host whose transform never comes, True waits forever).
     update_loop: run the map update loop (and the movement check) in
         threads; default: True on a live host (`host.live`), else False.
     plugin_loader: a plugin_loader.ClassLoader (default: one per process).
@@ -522,6 +523,8 @@ class Costmap2DROS:
                 self.host.debug("Map update time: %.9f" % (time.perf_counter() - start))
                 self.publish_step()
             except Exception as exc:  # keep the node alive: log and go on next cycle
+                if not self._host_ok() or stop.is_set():
+                    break  # the node is shutting down under us (closed topics)
                 self.host.error_throttle(1.0, "%s: map update cycle failed: %s: %s"
                                          % (self.name, type(exc).__name__, exc), key="update_cycle")
             rate.sleep()

@@ -1,0 +1,31 @@
+"""Unit tests of the node's command line (costmap_2d_py.ros.node), without ROS."""
+
+import pytest
+
+from costmap_2d_py.ros import node
+
+
+def test_costmap_names_from_a_string_or_a_list():
+    assert node.parse_costmap_names("global_costmap,local_costmap") == ["global_costmap", "local_costmap"]
+    assert node.parse_costmap_names(" a , b  c ") == ["a", "b", "c"]
+    assert node.parse_costmap_names(["global_costmap", "local_costmap"]) == ["global_costmap", "local_costmap"]
+    assert node.DEFAULT_COSTMAPS == ("costmap",)
+    assert node.NODE_NAME == "costmap_node"
+
+
+@pytest.mark.parametrize("bad", [["a", "a"], "/abs", "~private", 3, ["a", 2]])
+def test_bad_costmap_names_are_refused(bad):
+    with pytest.raises(ValueError):
+        node.parse_costmap_names(bad)
+
+
+def test_help_exits_before_any_ros(capsys):
+    with pytest.raises(SystemExit) as info:
+        node.main(["node", "--help"])
+    assert info.value.code == 0
+    assert "--costmaps" in capsys.readouterr().out
+
+
+def test_remappings_are_left_to_rospy():
+    args = node.build_parser().parse_args([a for a in ["--costmaps", "x", "__name:=foo"] if ":=" not in a])
+    assert args.costmaps == "x"
