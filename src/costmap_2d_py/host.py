@@ -151,6 +151,46 @@ class ParamStore:
 
 
 # --------------------------------------------------------------------------
+# Time stamps
+
+
+class Stamp(tuple):
+    """An exact time stamp (secs, nsecs), duck-compatible with genpy's Time.
+
+    Hosts take stamps either as float seconds or as anything with `secs` and
+    `nsecs`; the second form keeps nanoseconds exact where a float of
+    wall-clock seconds (~1.7e9) cannot (its step there is ~0.2 us).
+    """
+
+    __slots__ = ()
+
+    def __new__(cls, secs, nsecs):
+        return tuple.__new__(cls, (int(secs), int(nsecs)))
+
+    @classmethod
+    def from_nsec(cls, nsec):
+        secs, nsecs = divmod(int(nsec), 1000000000)
+        return cls(secs, nsecs)
+
+    @property
+    def secs(self):
+        return self[0]
+
+    @property
+    def nsecs(self):
+        return self[1]
+
+    def to_nsec(self):
+        return self[0] * 1000000000 + self[1]
+
+    def to_sec(self):
+        return float(self[0]) + 1e-9 * float(self[1])
+
+    def __float__(self):
+        return self.to_sec()
+
+
+# --------------------------------------------------------------------------
 # Transforms
 
 

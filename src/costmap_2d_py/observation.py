@@ -13,7 +13,7 @@ import threading
 
 import numpy as np
 
-from costmap_2d_py.host import Transform, TransformException
+from costmap_2d_py.host import Stamp, Transform, TransformException
 from costmap_2d_py.sensor_data import nsec_to_sec, sec_to_nsec, stamp_to_nsec
 
 
@@ -169,7 +169,8 @@ class ObservationBuffer:
         if points.ndim != 2 or points.shape[1] != 3:
             raise ValueError("buffer_cloud needs (N, 3) points, got shape %s" % (points.shape,))
         stamp_nsec = stamp_to_nsec(stamp)
-        stamp_sec = nsec_to_sec(stamp_nsec)
+        # exact to the nanosecond for the host (a float of epoch seconds is not)
+        stamp_sec = Stamp.from_nsec(stamp_nsec)
         origin_frame = self.sensor_frame if self.sensor_frame != "" else frame_id
         try:
             origin_tf = self._lookup(self.global_frame, origin_frame, stamp_sec)

@@ -138,6 +138,7 @@ class ClockedTransforms:
         self.latest = latest
 
     def lookup_transform(self, target_frame, source_frame, stamp):
+        stamp = float(stamp)  # stamps come as float seconds or exact Time-likes
         if stamp > self.latest:
             raise ExtrapolationException("Lookup would require extrapolation into the future (%.3f > %.3f)"
                                          % (stamp, self.latest))

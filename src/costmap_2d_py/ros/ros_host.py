@@ -302,6 +302,8 @@ class RosHost(Host):
     def _to_rostime(self, stamp):
         if isinstance(stamp, rospy.Time):
             return stamp
+        if hasattr(stamp, "secs") and hasattr(stamp, "nsecs"):
+            return rospy.Time(int(stamp.secs), int(stamp.nsecs))
         stamp = float(stamp)
         if stamp == 0.0:
             return rospy.Time(0)
