@@ -43,7 +43,7 @@ catkin_install_python(PROGRAMS ${COSTMAP_2D_PY_SCRIPTS}
 install(FILES plugins.xml
   DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}
 )
-install(DIRECTORY launch config
+install(DIRECTORY launch config maps
   DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}
   PATTERN ".gitkeep" EXCLUDE
 )

@@ -1,0 +1,205 @@
+"""Tests of costmap_2d_py.sim and its kernel kernels/sim.py: rays against known walls, floors and boxes,
+the laser and depth-camera models, and the pure-pursuit driver."""
+
+import math
+
+import numpy as np
+import pytest
+
+from costmap_2d_py import sim
+from costmap_2d_py.kernels import sim as sim_kernels
+from costmap_2d_py.map_io import MapGrid
+
+RES = 0.05
+
+
+def walled_world(wall_ix=30, height=2.0, size=(40, 40)):
+    """A 2 m x 2 m world (origin 0, 0.05 m cells) with one wall column x = wall_ix."""
+    heights = np.zeros(size, dtype=np.float32)
+    heights[:, wall_ix] = height
+    return sim.SimWorld(heights, RES, 0.0, 0.0)
+
+
+def unit(*v):
+    v = np.asarray(v, dtype=np.float64)
+    return v / np.linalg.norm(v)
+
+
+def test_beam_against_a_known_wall():
+    world = walled_world()  # the wall's face is at x = 30 * 0.05 = 1.5
+    ranges = world.raycast((0.5, 1.0, 0.25), [unit(1, 0, 0), unit(-1, 0, 0), unit(0, 1, 0)], 8.0)
+    assert ranges[0] == pytest.approx(1.0, abs=1e-12)
+    assert math.isinf(ranges[1]) and math.isinf(ranges[2])  # off the grid: nothing is hit
+
+
+def test_beam_at_45_degrees_and_from_a_cell_corner():
+    world = walled_world()
+    ranges = world.raycast((0.5, 0.5, 0.25), [unit(1, 1, 0), unit(1, -1, 0)], 8.0)
+    assert ranges[0] == pytest.approx(math.sqrt(2.0), abs=1e-9)
+    assert math.isinf(ranges[1])  # leaves the grid at y = 0 before reaching the wall
+    # the beam's origin on a cell boundary, heading into the wall
+    ranges = world.raycast((1.45, 1.0, 0.25), [unit(1, 0, 0)], 8.0)
+    assert ranges[0] == pytest.approx(0.05, abs=1e-12)
+
+
+def test_max_range_gives_inf():
+    world = walled_world()
+    ranges = world.raycast((0.5, 1.0, 0.25), [unit(1, 0, 0)], 0.99)
+    assert math.isinf(ranges[0])
+    ranges = world.raycast((0.5, 1.0, 0.25), [unit(1, 0, 0)], 1.0 + 1e-9)
+    assert ranges[0] == pytest.approx(1.0)
+
+
+def test_rays_hit_the_floor_and_pass_over_low_walls():
+    world = walled_world(height=0.1)
+    # level at 0.25 m: over the 0.1 m wall, then off the grid
+    assert math.isinf(world.raycast((0.5, 1.0, 0.25), [unit(1, 0, 0)], 8.0)[0])
+    # 45 degrees down from 0.5 m: the floor at 0.5 m ahead, range 0.5 * sqrt(2)
+    assert world.raycast((0.5, 1.0, 0.5), [unit(1, 0, -1)], 8.0)[0] == pytest.approx(0.5 * math.sqrt(2.0))
+    # coming down on the top of the wall: z = 0.1 reached at x = 1.52 (inside the column 1.5..1.55)
+    direction = unit(1.02, 0, -0.4)
+    r = world.raycast((0.5, 1.0, 0.5), [direction], 8.0)[0]
+    assert r == pytest.approx(math.hypot(1.02, 0.4))
+    # steeper, it lands on the floor before the wall
+    r = world.raycast((0.5, 1.0, 0.5), [unit(0.8, 0, -0.5)], 8.0)[0]
+    assert r == pytest.approx(math.hypot(0.8, 0.5))
+
+
+def test_ray_starting_inside_a_column_is_a_zero_range():
+    world = walled_world()
+    assert world.raycast((1.52, 1.0, 0.25), [unit(1, 0, 0)], 8.0)[0] == 0.0
+
+
+def test_kernel_single_ray_matches_batch():
+    world = walled_world()
+    one = sim_kernels.raycast_one(world.heights, 0.0, 0.0, RES, 2.0, 0.5, 1.0, 0.25, 1.0, 0.0, 0.0, 8.0)
+    assert one == pytest.approx(1.0)
+
+
+def test_world_from_map_and_obstacles():
+    data = np.zeros((10, 20), dtype=np.int8)
+    data[2, 3] = 100
+    data[4, 5] = -1
+    data[6, 7] = 64
+    data[6, 8] = 65
+    world = sim.SimWorld.from_map(MapGrid(data, 0.1, -1.0, -0.5), wall_height=1.5)
+    assert world.heights.dtype == np.float32
+    assert sorted(zip(*np.nonzero(world.heights))) == [(2, 3), (6, 8)]
+    assert world.heights[2, 3] == 1.5
+    world.add_obstacles([
+        {"type": "box", "x": -0.5, "y": 0.0, "size_x": 0.2, "size_y": 0.2, "height": 0.4},
+        {"type": "cylinder", "x": 0.5, "y": 0.0, "radius": 0.1, "height": 0.7},
+    ])
+    # box: cell centres -0.55/-0.45 x -0.05/0.05 -> cells x 4..5, y 4..5
+    assert (world.heights[4:6, 4:6] == np.float32(0.4)).all()
+    assert int((world.heights == np.float32(0.4)).sum()) == 4
+    assert int((world.heights == np.float32(0.7)).sum()) == 4  # centres within 0.1 m of (0.5, 0)
+    with pytest.raises(ValueError, match="obstacle 0"):
+        world.add_obstacles([{"type": "cone", "x": 0, "y": 0}])
+    with pytest.raises(ValueError, match="obstacle 0"):
+        world.add_obstacles([{"type": "box", "x": 0, "y": 0}])
+
+
+def test_raycast_validates_inputs():
+    world = walled_world()
+    with pytest.raises(ValueError, match="unit"):
+        world.raycast((0.5, 1.0, 0.25), [[2.0, 0.0, 0.0]], 8.0)
+    with pytest.raises(ValueError, match=r"\(N, 3\)"):
+        world.raycast((0.5, 1.0, 0.25), [[1.0, 0.0]], 8.0)
+    with pytest.raises(ValueError, match="heights"):
+        sim.SimWorld(np.zeros((0, 3)), RES)
+    with pytest.raises(ValueError, match="resolution"):
+        sim.SimWorld(np.zeros((3, 3)), 0.0)
+
+
+def test_laser_model_geometry_and_ranges():
+    laser = sim.LaserModel(beams=721, fov=math.radians(270.0), range_max=8.0)
+    assert laser.angle_min == pytest.approx(-3 * math.pi / 4)
+    assert laser.angle_min + 720 * laser.angle_increment == pytest.approx(laser.angle_max)
+    world = walled_world()
+    # laser at (0.5, 1.0), facing +x: the middle beam (angle 0) sees the wall at 1.0 m
+    ranges = laser.scan(world, (0.5, 1.0, 0.25), np.eye(3))
+    assert ranges.dtype == np.float32 and ranges.shape == (721,)
+    assert ranges[360] == pytest.approx(1.0)
+    # beam at angle a hits the wall plane at 1 / cos(a) while it stays on the grid
+    a = laser.angle_min + 350 * laser.angle_increment
+    assert ranges[350] == pytest.approx(1.0 / math.cos(a), rel=1e-6)
+    # facing -x (yaw pi) the wall is behind the laser's blind 90 degrees? no: +-135 degrees covers it
+    behind = laser.scan(world, (0.5, 1.0, 0.25), sim.rotation_rpy(0, 0, math.pi))
+    assert np.isinf(behind[300:421]).all()
+
+
+def test_laser_noise_and_dropouts():
+    laser = sim.LaserModel(beams=720, range_max=8.0, noise_std=0.01, dropout_rate=0.05)
+    world = walled_world()
+    exact = laser.scan(world, (0.5, 1.0, 0.25), np.eye(3))
+    noisy = laser.scan(world, (0.5, 1.0, 0.25), np.eye(3), rng=np.random.default_rng(3))
+    dropped = noisy == np.float32(8.0)
+    assert 10 <= int(dropped.sum()) <= 70  # about 5 % of 720
+    hit = np.isfinite(exact) & ~dropped
+    err = noisy[hit] - exact[hit]
+    assert 0.005 < float(err.std()) < 0.02
+    assert np.isinf(noisy[np.isinf(exact) & ~dropped]).all()
+
+
+def test_depth_camera_sees_a_wall_face_on():
+    heights = np.zeros((100, 100), dtype=np.float32)
+    heights[:, 80] = 3.0  # wall face at x = 4.0 (origin 0)
+    world = sim.SimWorld(heights, RES)
+    cam = sim.DepthCameraModel(width=8, height=6, max_depth=4.0, min_depth=0.3)
+    rot = sim.rotation_rpy(*sim.OPTICAL_IN_CAMERA_RPY)  # camera_link = world axes
+    pts = cam.points(world, (2.0, 2.5, 1.0), rot)
+    assert pts.shape == (6, 8, 3) and pts.dtype == np.float32
+    # every pixel sees the wall 2 m ahead: depth (optical z) 2.0
+    np.testing.assert_allclose(pts[:, :, 2], 2.0, atol=1e-5)
+    # optical x is right (-y in the world), y down
+    assert pts[0, 0, 0] < 0 and pts[0, 0, 1] < 0 and pts[5, 7, 0] > 0 and pts[5, 7, 1] > 0
+    # 3.5 m away with max_depth 3: the wall is out of range; the lower rows still see the floor
+    near_cam = sim.DepthCameraModel(width=8, height=6, max_depth=3.0, min_depth=0.3)
+    far = near_cam.points(world, (0.5, 2.5, 1.0), rot)
+    assert np.isnan(far[:3]).all()
+    floor = far[3:][np.isfinite(far[3:, :, 2])]
+    assert floor.size and (floor[:, 1] > 0).all()  # below the optical axis
+    # looking up (nose up 60 degrees): nothing at all
+    up = sim.rotation_rpy(0, math.radians(-60.0), 0) @ rot
+    empty = sim.SimWorld(np.zeros((100, 100), dtype=np.float32), RES)
+    assert np.isnan(cam.points(empty, (2.0, 2.5, 1.0), up)).all()
+
+
+def test_depth_camera_pitched_down_sees_the_floor():
+    world = sim.SimWorld(np.zeros((100, 100), dtype=np.float32), RES)
+    cam = sim.DepthCameraModel(width=4, height=4, vfov=math.radians(30.0), max_depth=10.0)
+    pitch = math.radians(45.0)
+    rot = sim.rotation_rpy(0, pitch, 0) @ sim.rotation_rpy(*sim.OPTICAL_IN_CAMERA_RPY)
+    pts = cam.points(world, (1.0, 2.5, 1.0), rot)
+    world_pts = pts.reshape(-1, 3).astype(np.float64) @ rot.T + np.array([1.0, 2.5, 1.0])
+    np.testing.assert_allclose(world_pts[:, 2], 0.0, atol=1e-5)
+
+
+def test_pure_pursuit_drives_a_square_loop():
+    square = [(0.0, 0.0), (4.0, 0.0), (4.0, 3.0), (0.0, 3.0)]
+    driver = sim.PurePursuit(square, speed=0.4, lookahead=0.5)
+    assert driver.total_length == pytest.approx(14.0)
+    x, y, yaw = driver.start_pose()
+    assert (x, y, yaw) == (0.0, 0.0, 0.0)
+    dt = 0.02
+    worst = 0.0
+    progress = []
+    for _ in range(int(45.0 / dt)):
+        v, w = driver.command(x, y, yaw)
+        assert 0.0 < v <= 0.4 and abs(w) <= 1.2
+        x, y, yaw = sim.integrate_unicycle(x, y, yaw, v, w, dt)
+        # distance to the square's outline
+        d = min(abs(y) if 0 <= x <= 4 else 9, abs(y - 3) if 0 <= x <= 4 else 9,
+                abs(x) if 0 <= y <= 3 else 9, abs(x - 4) if 0 <= y <= 3 else 9)
+        worst = max(worst, d)
+        progress.append(driver.progress)
+    assert worst < 0.25
+    # 45 s at up to 0.4 m/s: more than one lap of 14 m, so the progress wrapped around
+    assert min(progress[len(progress) // 2:]) < 1.0 and max(progress) > 13.0
+
+
+def test_integrate_unicycle():
+    assert sim.integrate_unicycle(0, 0, 0, 1.0, 0.0, 2.0) == (2.0, 0.0, 0)
+    x, y, yaw = sim.integrate_unicycle(0, 0, 0, 1.0, math.pi / 2, 1.0)  # quarter circle of radius 2/pi
+    assert (x, y, yaw) == pytest.approx((2 / math.pi, 2 / math.pi, math.pi / 2))

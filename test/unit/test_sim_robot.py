@@ -1,0 +1,101 @@
+"""Tests of ros/sim_robot.py: the demo robot on the bundled map (its pose, frames, scan and cloud), no master."""
+
+import math
+import os
+
+import numpy as np
+import pytest
+import yaml
+from sensor_msgs.msg import PointCloud2, PointField
+
+from costmap_2d_py.map_io import load_map
+from costmap_2d_py.ros import sim_robot
+
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+pytestmark = pytest.mark.filterwarnings("ignore:tostring:DeprecationWarning")
+
+
+@pytest.fixture(scope="module")
+def demo():
+    with open(os.path.join(REPO, "config", "demo", "sim_robot.yaml")) as handle:
+        params = yaml.safe_load(handle)
+    return params, load_map(os.path.join(REPO, "maps", "demo_floor.yaml"))
+
+
+def exact(params):
+    """The demo's parameters with noiseless sensors and 721 beams (one straight ahead, one at +-90 degrees)."""
+    return dict(params, laser={"beams": 721, "noise_std": 0.0, "dropout_rate": 0.0},
+                camera={"noise_std": 0.0, "noise_quadratic": 0.0})
+
+
+def test_start_pose_and_odom_frame(demo):
+    params, grid = demo
+    robot = sim_robot.SimRobot(params, grid)
+    assert (robot.x, robot.y, robot.yaw) == (-8.0, 0.0, 0.0)  # the first waypoint, facing the second
+    x, y, yaw = robot.odom_pose()
+    # map -> odom is (0.3, -0.2, 0.03): base_link in odom = that transform's inverse applied to (-8, 0, 0)
+    c, s = math.cos(0.03), math.sin(0.03)
+    assert (x, y) == pytest.approx((c * -8.3 + s * 0.2, -s * -8.3 + c * 0.2))
+    assert yaw == pytest.approx(-0.03)
+
+
+def test_scan_in_the_corridor(demo):
+    params, grid = demo
+    robot = sim_robot.SimRobot(exact(params), grid)
+    ranges = robot.scan()
+    assert ranges.shape == (721,) and ranges.dtype == np.float32
+    # laser at (-7.85, 0, 0.25): the corridor's north wall 1 m to the left; to the right the
+    # south door (x -8.5..-7.5) opens onto the hall, whose far wall is at y = -6.8
+    assert ranges[600] == pytest.approx(1.0, abs=1e-6) and ranges[120] == pytest.approx(6.8, abs=1e-5)
+    assert math.isinf(ranges[360])
+    # at -135 degrees the beam meets the south wall at x = -8.85, beside the door
+    assert ranges[0] == pytest.approx(1.0 / math.cos(math.radians(45.0)), abs=1e-5)
+
+
+def test_cloud_sees_floor_and_the_low_step(demo):
+    params, grid = demo
+    robot = sim_robot.SimRobot(exact(params), grid)
+    robot.x, robot.y, robot.yaw = -7.0, -0.6, 0.0  # 1.4 m before the step, looking at it
+    pts = robot.cloud()
+    assert pts.shape == (60, 80, 3) and pts.dtype == np.float32
+    # back to the map frame: optical -> camera_link -> base_link -> map
+    cx, cy, cz, pitch = robot.camera_pose
+    rot = sim_robot.sim.rotation_rpy(0, 0, robot.yaw) @ robot.camera_rotation @ robot.optical_rotation
+    origin = np.array([robot.x, robot.y, 0.0]) + sim_robot.sim.rotation_rpy(0, 0, robot.yaw) @ [cx, cy, cz]
+    valid = np.isfinite(pts[:, :, 2])
+    world = pts[valid].astype(np.float64) @ rot.T + origin
+    assert valid[-1].all()  # the bottom row sees the floor right in front
+    assert np.abs(world[:, 2]).min() < 1e-4  # floor points
+    on_step = (world[:, 0] > -5.95) & (world[:, 0] < -5.25) & (np.abs(world[:, 2] - 0.12) < 1e-4)
+    assert on_step.sum() > 10  # the step's top, seen from above
+
+
+def test_drive_follows_the_loop(demo):
+    params, grid = demo
+    robot = sim_robot.SimRobot(params, grid)
+    for _ in range(50):
+        robot.drive(0.02)
+    assert robot.x == pytest.approx(-7.6, abs=0.01) and abs(robot.y) < 0.01
+    assert robot.v == pytest.approx(0.4)
+
+
+def test_cloud_message_layout():
+    pts = np.arange(2 * 3 * 3, dtype=np.float32).reshape(2, 3, 3)
+    pts[1, 2] = np.nan
+    msg = sim_robot.cloud_message(pts, "camera_depth_optical_frame", 0)
+    assert (msg.height, msg.width, msg.point_step, msg.row_step) == (2, 3, 16, 48)
+    assert [(f.name, f.offset, f.datatype, f.count) for f in msg.fields] == [
+        ("x", 0, PointField.FLOAT32, 1), ("y", 4, PointField.FLOAT32, 1), ("z", 8, PointField.FLOAT32, 1)]
+    assert msg.is_dense is False and msg.is_bigendian is False
+    assert isinstance(msg, PointCloud2) and len(msg.data) == 2 * 3 * 16
+    back = np.frombuffer(msg.data, dtype="<f4").reshape(2, 3, 4)[:, :, :3]
+    np.testing.assert_array_equal(back, pts)
+
+
+def test_bad_parameters_are_named(demo):
+    params, grid = demo
+    with pytest.raises(ValueError, match="odom_offset"):
+        sim_robot.SimRobot(dict(params, odom_offset=[1.0, 2.0]), grid)
+    with pytest.raises(ValueError, match="obstacle 0"):
+        sim_robot.SimRobot(dict(params, obstacles=[{"type": "box", "x": 1.0}]), grid)
