@@ -33,7 +33,6 @@ The per-point work of marking and clearing runs in numba kernels
 
 import collections
 import math
-import numbers
 import threading
 
 import numpy as np
@@ -45,8 +44,12 @@ from costmap_2d_py.host import TransformException
 from costmap_2d_py.kernels import obstacle as _kernels
 from costmap_2d_py.layer import CostmapLayer
 from costmap_2d_py.observation import ObservationBuffer
+from costmap_2d_py.params import param_bool, param_double, param_int, param_str, searched_double
 
 _BAD_MESSAGE_LOG_PERIOD = 5.0
+# A stale source is checked at every update cycle; say so once a second, not
+# at the update rate as the reference does.
+_STALE_BUFFER_LOG_PERIOD = 1.0
 _DATA_TYPES = ("PointCloud2", "PointCloud", "LaserScan")
 _MESSAGE_TYPES = {
     "LaserScan": "sensor_msgs/LaserScan",
@@ -173,7 +176,7 @@ class ObstacleLayer(CostmapLayer):
         host = self.host
         self.rolling_window = self.layered_costmap.is_rolling()
 
-        track_unknown_space = _param_bool(host, "track_unknown_space", self.layered_costmap.is_track_unknown())
+        track_unknown_space = param_bool(host, "track_unknown_space", self.layered_costmap.is_track_unknown())
         self.default_value = cost_values.NO_INFORMATION if track_unknown_space else cost_values.FREE_SPACE
 
         # The reference calls its own (CostmapLayer's) matchSize here, not a subclass's.
@@ -181,9 +184,9 @@ class ObstacleLayer(CostmapLayer):
         self.current = True
 
         self.global_frame = self.layered_costmap.get_global_frame_id()
-        self.transform_tolerance = _param_double(host, "transform_tolerance", 0.2)
+        self.transform_tolerance = param_double(host, "transform_tolerance", 0.2)
 
-        topics_string = _param_str(host, "observation_sources", "")
+        topics_string = param_str(host, "observation_sources", "")
         host.info("    Subscribed to Topics: %s" % topics_string)
 
         for source in topics_string.split():
@@ -196,16 +199,16 @@ class ObstacleLayer(CostmapLayer):
     def _add_source(self, source):
         host = self.host
         source_host = host.child(source)
-        topic = _param_str(source_host, "topic", source)
-        sensor_frame = _param_str(source_host, "sensor_frame", "")
-        observation_keep_time = _param_double(source_host, "observation_persistence", 0.0)
-        expected_update_rate = _param_double(source_host, "expected_update_rate", 0.0)
-        data_type = _param_str(source_host, "data_type", "PointCloud")
-        min_obstacle_height = _param_double(source_host, "min_obstacle_height", 0.0)
-        max_obstacle_height = _param_double(source_host, "max_obstacle_height", 2.0)
-        inf_is_valid = _param_bool(source_host, "inf_is_valid", False)
-        clearing = _param_bool(source_host, "clearing", False)
-        marking = _param_bool(source_host, "marking", True)
+        topic = param_str(source_host, "topic", source)
+        sensor_frame = param_str(source_host, "sensor_frame", "")
+        observation_keep_time = param_double(source_host, "observation_persistence", 0.0)
+        expected_update_rate = param_double(source_host, "expected_update_rate", 0.0)
+        data_type = param_str(source_host, "data_type", "PointCloud")
+        min_obstacle_height = param_double(source_host, "min_obstacle_height", 0.0)
+        max_obstacle_height = param_double(source_host, "max_obstacle_height", 2.0)
+        inf_is_valid = param_bool(source_host, "inf_is_valid", False)
+        clearing = param_bool(source_host, "clearing", False)
+        marking = param_bool(source_host, "marking", True)
 
         if data_type not in _DATA_TYPES:
             text = "Only topics that use point clouds or laser scans are currently supported"
@@ -213,13 +216,14 @@ class ObstacleLayer(CostmapLayer):
             raise RuntimeError(text)
 
         # searchParam from the source's namespace upwards, as the reference does
-        obstacle_range = _searched_double(source_host, "obstacle_range", 2.5)
-        raytrace_range = _searched_double(source_host, "raytrace_range", 3.0)
+        obstacle_range = searched_double(source_host, "obstacle_range", 2.5)
+        raytrace_range = searched_double(source_host, "raytrace_range", 3.0)
 
         host.debug("Creating an observation buffer for source %s, topic %s, frame %s" % (source, topic, sensor_frame))
         buffer = ObservationBuffer(topic, observation_keep_time, expected_update_rate, min_obstacle_height,
                                    max_obstacle_height, obstacle_range, raytrace_range, host, self.global_frame,
-                                   sensor_frame, self.transform_tolerance)
+                                   sensor_frame, self.transform_tolerance,
+                                   stale_warn_period=_STALE_BUFFER_LOG_PERIOD)
         self.observation_buffers.append(buffer)
         self._source_of_buffer[id(buffer)] = source
         if marking:
@@ -258,10 +262,10 @@ class ObstacleLayer(CostmapLayer):
         host = self.host
         low, high = _MAX_OBSTACLE_HEIGHT_RANGE
         return {
-            "enabled": _param_bool(host, "enabled", True),
-            "footprint_clearing_enabled": _param_bool(host, "footprint_clearing_enabled", True),
-            "max_obstacle_height": min(max(_param_double(host, "max_obstacle_height", 2.0), low), high),
-            "combination_method": _param_int(host, "combination_method", 1),
+            "enabled": param_bool(host, "enabled", True),
+            "footprint_clearing_enabled": param_bool(host, "footprint_clearing_enabled", True),
+            "max_obstacle_height": min(max(param_double(host, "max_obstacle_height", 2.0), low), high),
+            "combination_method": param_int(host, "combination_method", 1),
         }
 
     def reconfigure(self, config):
@@ -337,6 +341,7 @@ class ObstacleLayer(CostmapLayer):
             # taken; what can fail is ros::Time arithmetic on the end time of a
             # malformed scan, and the reference then ignores the scan.
             sensor_data.check_scan_duration(message)
+            sensor_data.check_scan_geometry(message)
             points = sensor_data.laser_scan_to_points(message, inf_is_valid=inf_is_valid, high_fidelity=True)
         except sensor_data.SensorDataError as error:
             self.drop_message(source, error.field, error.value, error.reason)
@@ -509,50 +514,3 @@ class ObstacleLayer(CostmapLayer):
         elif self.combination_method == 1:
             self.update_with_max(master_grid, min_i, min_j, max_i, max_j)
         # any other value: leave the master grid alone
-
-
-# -- parameters, read as roscpp's typed nh.param does ------------------------------
-def _param_bool(host, name, default):
-    """A bool parameter; a value of another type gives the default."""
-    value = host.param(name, default)
-    return bool(value) if isinstance(value, (bool, np.bool_)) else default
-
-
-def _as_double(value, default):
-    """roscpp's getParam(double): a double, or an int widened; else default."""
-    if isinstance(value, (bool, np.bool_)):
-        return default
-    if isinstance(value, (numbers.Real, np.floating, np.integer)):
-        return float(value)
-    return default
-
-
-def _param_double(host, name, default):
-    return _as_double(host.param(name, default), default)
-
-
-def _param_int(host, name, default):
-    """An int parameter; a double is rounded as roscpp does (fmod < 0.5 ->
-    floor, else ceil)."""
-    value = host.param(name, default)
-    if isinstance(value, (bool, np.bool_)):
-        return default
-    if isinstance(value, (numbers.Integral, np.integer)):
-        return int(value)
-    if isinstance(value, (numbers.Real, np.floating)) and math.isfinite(float(value)):
-        d = float(value)
-        return int(math.floor(d) if math.fmod(d, 1.0) < 0.5 else math.ceil(d))
-    return default
-
-
-def _param_str(host, name, default):
-    value = host.param(name, default)
-    return value if isinstance(value, str) else default
-
-
-def _searched_double(host, key, default):
-    """searchParam(key) from host's namespace upwards, then getParam(double)."""
-    found = host.search_param(key)
-    if not found:
-        return default
-    return _as_double(host.get_param(found, default), default)

@@ -15,8 +15,6 @@ Deliberate differences, all about robustness or not blocking:
     the map already held is kept.
 """
 
-import math
-import numbers
 
 import numpy as np
 
@@ -30,6 +28,7 @@ from ..maps import (
     validate_grid_info,
     validate_update_window,
 )
+from ..params import param_bool, param_int, param_str
 
 # Seconds between two log lines about the same kind of bad message.
 _BAD_MESSAGE_LOG_PERIOD = 1.0
@@ -111,15 +110,15 @@ class StaticLayer(CostmapLayer):
         self.current = True
         self.global_frame = self.layered_costmap.get_global_frame_id()
 
-        map_topic = _param_str(host, "map_topic", "map")
-        self.first_map_only = _param_bool(host, "first_map_only", False)
-        self.subscribe_to_updates = _param_bool(host, "subscribe_to_updates", False)
-        self.track_unknown_space = _param_bool(host, "track_unknown_space", True)
-        self.use_maximum = _param_bool(host, "use_maximum", False)
-        lethal = _param_int(host, "lethal_cost_threshold", 100)
-        unknown = _param_int(host, "unknown_cost_value", -1)
-        self.trinary_costmap = _param_bool(host, "trinary_costmap", True)
-        self.max_map_cells = _param_int(host, "max_map_cells", DEFAULT_MAX_MAP_CELLS)
+        map_topic = param_str(host, "map_topic", "map")
+        self.first_map_only = param_bool(host, "first_map_only", False)
+        self.subscribe_to_updates = param_bool(host, "subscribe_to_updates", False)
+        self.track_unknown_space = param_bool(host, "track_unknown_space", True)
+        self.use_maximum = param_bool(host, "use_maximum", False)
+        lethal = param_int(host, "lethal_cost_threshold", 100)
+        unknown = param_int(host, "unknown_cost_value", -1)
+        self.trinary_costmap = param_bool(host, "trinary_costmap", True)
+        self.max_map_cells = param_int(host, "max_map_cells", DEFAULT_MAX_MAP_CELLS)
 
         # Both are unsigned char members in the reference.
         self.lethal_threshold = max(min(lethal, 100), 0)
@@ -149,7 +148,7 @@ class StaticLayer(CostmapLayer):
 
         # The reference creates its dynamic_reconfigure server here, which
         # calls reconfigureCB at once with the parameter's value.
-        self.reconfigure({"enabled": _param_bool(host, "enabled", True)})
+        self.reconfigure({"enabled": param_bool(host, "enabled", True)})
 
     def reconfigure(self, config):
         """dynamic_reconfigure (GenericPlugin.cfg): toggling `enabled` asks for
@@ -238,6 +237,12 @@ class StaticLayer(CostmapLayer):
                 self.host.info("Resizing static layer to %d X %d at %f m/pix" % (size_x, size_y, resolution))
                 self.resize_map(size_x, size_y, resolution, origin_x, origin_y)
 
+            if not self.layered_costmap.is_rolling():
+                # Lock the size even when the master already had the map's
+                # geometry. The reference does not, so its next
+                # dynamic_reconfigure (of any field) resizes the master and
+                # wipes the map.
+                self.layered_costmap.size_locked = True
             self.costmap[:, :] = costs
             self.map_frame = frame_id
             self.changed_x = self.changed_y = 0
@@ -370,26 +375,6 @@ class StaticLayer(CostmapLayer):
 
 
 # -- parameters, read as roscpp's typed nh.param does ------------------------------
-def _param_bool(host, name, default):
-    """A bool parameter; a value of another type gives the default, as in roscpp."""
-    value = host.param(name, default)
-    return value if isinstance(value, (bool, np.bool_)) else default
 
 
-def _param_int(host, name, default):
-    """An int parameter; a double is rounded half away from zero on the
-    positive side the way roscpp does (fmod(d, 1) < 0.5 -> floor, else ceil)."""
-    value = host.param(name, default)
-    if isinstance(value, (bool, np.bool_)):
-        return default
-    if isinstance(value, (numbers.Integral, np.integer)):
-        return int(value)
-    if isinstance(value, (numbers.Real, np.floating)) and math.isfinite(float(value)):
-        d = float(value)
-        return int(math.floor(d) if math.fmod(d, 1.0) < 0.5 else math.ceil(d))
-    return default
 
-
-def _param_str(host, name, default):
-    value = host.param(name, default)
-    return value if isinstance(value, str) else default

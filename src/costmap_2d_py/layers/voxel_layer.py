@@ -36,7 +36,8 @@ import numpy as np
 from costmap_2d_py import cost_values
 from costmap_2d_py.costmap_2d import c_int
 from costmap_2d_py.kernels import voxel as _kernels
-from costmap_2d_py.layers.obstacle_layer import ObstacleLayer, _param_bool, _param_double, _param_int
+from costmap_2d_py.layers.obstacle_layer import ObstacleLayer
+from costmap_2d_py.params import param_bool, param_double, param_int
 from costmap_2d_py.voxel_grid import VoxelGrid
 
 VOXEL_BITS = 16
@@ -98,7 +99,7 @@ class VoxelLayer(ObstacleLayer):
         # The obstacle layer's start-up ends with the first reconfigure, which
         # here is VoxelPlugin's (read_reconfigure_params / reconfigure below).
         ObstacleLayer.on_initialize(self)
-        self.publish_voxel = _param_bool(self.host, "publish_voxel_map", False)
+        self.publish_voxel = param_bool(self.host, "publish_voxel_map", False)
         if self.publish_voxel:
             self.voxel_pub = self.host.advertise("voxel_grid", VOXEL_GRID_TYPE, queue_size=1)
         self.clearing_endpoints_pub = self.host.advertise("clearing_endpoints", CLEARING_ENDPOINTS_TYPE,
@@ -108,7 +109,7 @@ class VoxelLayer(ObstacleLayer):
         """VoxelPlugin.cfg's fields from the layer's parameters, read as
         roscpp does and clamped to the cfg's ranges (the server's start-up)."""
         host = self.host
-        readers = {"bool": _param_bool, "double": _param_double, "int": _param_int}
+        readers = {"bool": param_bool, "double": param_double, "int": param_int}
         return {
             name: _clamp(kind, readers[kind](host, name, default), low, high)
             for name, (kind, default, low, high) in CONFIG_FIELDS.items()
@@ -119,6 +120,12 @@ class VoxelLayer(ObstacleLayer):
         (missing ones keep their last value; values are clamped to the cfg's
         ranges). As the reference's reconfigureCB, it ends with match_size,
         which empties the layer's grid and voxel grid."""
+        # The dynamic_reconfigure thread must not resize the grids under a
+        # running update cycle, which holds the master grid's mutex.
+        with self.layered_costmap.get_costmap().get_mutex(), self.get_mutex():
+            self._reconfigure(config)
+
+    def _reconfigure(self, config):
         merged = dict(self._config)
         for name, value in config.items():
             spec = CONFIG_FIELDS.get(name)

@@ -57,6 +57,7 @@ from .. import footprint as footprint_mod
 from .. import host as host_mod
 from ..host import Host, matrix_to_quaternion, parent_namespace
 from ..layered_costmap import LayeredCostmap
+from ..params import param_bool, param_str
 from . import migration
 from .reconfigure import COSTMAP_2D_FIELDS, ParamReconfigure, layer_config_name
 
@@ -117,15 +118,8 @@ def pose_from_transform(transform):
     return float(transform.translation[0]), float(transform.translation[1]), yaw
 
 
-def _param_str(host, name, default):
-    # roscpp's nh.param(name, std::string&, default): a non-string keeps the default
-    value = host.get_param(name, default)
-    return value if isinstance(value, str) else default
 
 
-def _param_bool(host, name, default):
-    value = host.get_param(name, default)
-    return value if isinstance(value, bool) else default
 
 
 def _as_float32_value(value):
@@ -222,15 +216,15 @@ class Costmap2DROS:
         self._reconfigure_server = None
 
         private = self.host
-        self.global_frame = _param_str(private, "global_frame", "map")
-        self.robot_base_frame = _param_str(private, "robot_base_frame", "base_link")
+        self.global_frame = param_str(private, "global_frame", "map")
+        self.robot_base_frame = param_str(private, "robot_base_frame", "base_link")
 
         if wait_for_transform:
             self._wait_for_transform()
 
-        rolling_window = _param_bool(private, "rolling_window", False)
-        track_unknown_space = _param_bool(private, "track_unknown_space", False)
-        always_send_full_costmap = _param_bool(private, "always_send_full_costmap", False)
+        rolling_window = param_bool(private, "rolling_window", False)
+        track_unknown_space = param_bool(private, "track_unknown_space", False)
+        always_send_full_costmap = param_bool(private, "always_send_full_costmap", False)
         self.layered_costmap = LayeredCostmap(self.global_frame, rolling_window, track_unknown_space)
         self.layered_costmap.set_logger(private.log, private.now)
 
@@ -238,9 +232,9 @@ class Costmap2DROS:
 
         # Footprint topics (see the module docstring for the shared name).
         topic_param = private.search_param("footprint_topic") or "footprint_topic"
-        footprint_topic = _param_str(private, topic_param, "footprint")
+        footprint_topic = param_str(private, topic_param, "footprint")
         topic_param = private.search_param("published_footprint_topic") or "published_footprint"
-        published_topic = _param_str(private, topic_param, "footprint")
+        published_topic = param_str(private, topic_param, "footprint")
         self.footprint_pub = private.advertise(published_topic, "geometry_msgs/PolygonStamped", False, 1)
         self.footprint_sub = private.subscribe(footprint_topic, "geometry_msgs/Polygon",
                                                self.set_unpadded_robot_footprint_polygon, 1)
