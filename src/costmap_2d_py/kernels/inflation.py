@@ -13,13 +13,17 @@ Two propagations share one cost table:
   maps (|dx|, |dy|) to a bin number, and each bin is a linked list of
   fixed-size chunks taken from one pool of flat int32 arrays, so the hot
   loop allocates nothing and touches no Python object; when the pool may
-  run dry the loop pauses, the pool doubles, and the loop resumes.
+  run dry the loop pauses, the pool doubles, and the loop resumes. The
+  `seen` byte also remembers the lowest bin a cell waits in, so that
+  pushes which could only be popped as already visited are not made.
 
 * `inflate_distance_transform` gives each cell the cost of its true nearest
   lethal seed (exact Euclidean distance transform, two separable passes in
   the manner of Felzenszwalb & Huttenlocher, parallel over rows then over
-  column tiles). See `costmap_2d_py.layers.inflation_layer` for where it
-  differs from the reference.
+  column tiles). `inflate_distance_transform_banded` (and its parallel
+  twin) computes the same costs for radii up to 127 cells several times
+  faster, by bands of rows. See `costmap_2d_py.layers.inflation_layer` for
+  where these differ from the reference.
 
 Distances and costs are built here too, with numba's math.hypot and
 math.exp: both call the C library (glibc) exactly as the compiled C++ does,
@@ -175,6 +179,15 @@ def _push(b, x, y, sx, sy, entries, chunk_next, chunk_count, free_stack, free_to
     return free_top
 
 
+# The `seen` byte of a cell: 0 never pushed; 1 + b for a cell waiting in bin
+# b < exact_bins; 1 + exact_bins for one waiting in some bin >= exact_bins
+# (which, unknown, skips nothing); _VISITED once popped. A cell waiting in a
+# bin <= nb is popped before a new entry in bin nb would be (bins go up, a
+# bin in insertion order, and a passed bin has been emptied), so that push
+# cannot change anything and is skipped: on a floor plan most pushes are.
+_VISITED = 255
+MAX_EXACT_BINS = 253
+
 # Slots of the small int64 array through which `_propagate` pauses and resumes.
 _ST_PHASE, _ST_J, _ST_I, _ST_BIN, _ST_CHUNK, _ST_POS, _ST_FREE_TOP = 0, 1, 2, 3, 4, 5, 6
 _PHASE_SEEDS, _PHASE_BINS = 0, 1
@@ -183,7 +196,7 @@ _PHASE_SEEDS, _PHASE_BINS = 0, 1
 @numba.njit(cache=True, nogil=True)
 def _propagate(
     master, size_x, size_y, min_i, min_j, max_i, max_j,
-    bin_table, cost_table, n_bins, inflate_unknown, seen,
+    bin_table, cost_table, n_bins, inflate_unknown, seen, exact_bins,
     entries, chunk_next, chunk_count, free_stack, bin_head, bin_tail, state,
 ):
     """The propagation proper, on a pool it never reallocates: when the pool
@@ -205,6 +218,7 @@ def _propagate(
                         return 1
                     free_top = _push(0, i, j, i, j, entries, chunk_next, chunk_count,
                                      free_stack, free_top, bin_head, bin_tail)
+                    seen[row + i] = 1  # pending in bin 0
                 i += 1
             i = min_i
         state[_ST_PHASE] = _PHASE_BINS
@@ -235,9 +249,9 @@ def _propagate(
                 sx = entries[base + 2]
                 sy = entries[base + 3]
                 index = y * size_x + x
-                if seen[index]:
+                if seen[index] == _VISITED:
                     continue
-                seen[index] = 1
+                seen[index] = _VISITED
 
                 dx = abs(x - sx)
                 dy = abs(y - sy)
@@ -257,27 +271,45 @@ def _propagate(
                 # (A step changes dx^2 + dy^2 by an odd number, so the same
                 # bin is never hit; a step back towards the source lands on a
                 # cell already visited on every map tried. Both rules stay,
-                # as the reference has them.)
-                if x > 0 and not seen[index - 1]:
-                    nb = bin_table[abs(x - 1 - sx), dy]
-                    if nb >= b:
-                        free_top = _push(nb, x - 1, y, sx, sy, entries, chunk_next, chunk_count,
-                                         free_stack, free_top, bin_head, bin_tail)
-                if y > 0 and not seen[index - size_x]:
-                    nb = bin_table[dx, abs(y - 1 - sy)]
-                    if nb >= b:
-                        free_top = _push(nb, x, y - 1, sx, sy, entries, chunk_next, chunk_count,
-                                         free_stack, free_top, bin_head, bin_tail)
-                if x < last_x and not seen[index + 1]:
-                    nb = bin_table[abs(x + 1 - sx), dy]
-                    if nb >= b:
-                        free_top = _push(nb, x + 1, y, sx, sy, entries, chunk_next, chunk_count,
-                                         free_stack, free_top, bin_head, bin_tail)
-                if y < last_y and not seen[index + size_x]:
-                    nb = bin_table[dx, abs(y + 1 - sy)]
-                    if nb >= b:
-                        free_top = _push(nb, x, y + 1, sx, sy, entries, chunk_next, chunk_count,
-                                         free_stack, free_top, bin_head, bin_tail)
+                # as the reference has them.) A push is skipped when the
+                # cell already waits in bin nb or below: that entry is popped
+                # first and the new one would only be popped as visited.
+                if x > 0:
+                    n = index - 1
+                    q = seen[n]
+                    if q != _VISITED:
+                        nb = bin_table[abs(x - 1 - sx), dy]
+                        if nb >= b and (q == 0 or q > nb + 1 or q > exact_bins):
+                            free_top = _push(nb, x - 1, y, sx, sy, entries, chunk_next, chunk_count,
+                                             free_stack, free_top, bin_head, bin_tail)
+                            seen[n] = min(nb, exact_bins) + 1
+                if y > 0:
+                    n = index - size_x
+                    q = seen[n]
+                    if q != _VISITED:
+                        nb = bin_table[dx, abs(y - 1 - sy)]
+                        if nb >= b and (q == 0 or q > nb + 1 or q > exact_bins):
+                            free_top = _push(nb, x, y - 1, sx, sy, entries, chunk_next, chunk_count,
+                                             free_stack, free_top, bin_head, bin_tail)
+                            seen[n] = min(nb, exact_bins) + 1
+                if x < last_x:
+                    n = index + 1
+                    q = seen[n]
+                    if q != _VISITED:
+                        nb = bin_table[abs(x + 1 - sx), dy]
+                        if nb >= b and (q == 0 or q > nb + 1 or q > exact_bins):
+                            free_top = _push(nb, x + 1, y, sx, sy, entries, chunk_next, chunk_count,
+                                             free_stack, free_top, bin_head, bin_tail)
+                            seen[n] = min(nb, exact_bins) + 1
+                if y < last_y:
+                    n = index + size_x
+                    q = seen[n]
+                    if q != _VISITED:
+                        nb = bin_table[dx, abs(y + 1 - sy)]
+                        if nb >= b and (q == 0 or q > nb + 1 or q > exact_bins):
+                            free_top = _push(nb, x, y + 1, sx, sy, entries, chunk_next, chunk_count,
+                                             free_stack, free_top, bin_head, bin_tail)
+                            seen[n] = min(nb, exact_bins) + 1
             nxt = chunk_next[c]
             free_stack[free_top] = c
             free_top += 1
@@ -297,7 +329,7 @@ def _propagate(
 def inflate_reference(
     master, size_x, size_y, min_i, min_j, max_i, max_j, cell_radius,
     bin_table, cost_table, n_bins, inflate_unknown, seen,
-    entries, chunk_next, chunk_count, free_stack,
+    entries, chunk_next, chunk_count, free_stack, exact_bins=MAX_EXACT_BINS,
 ):
     """Inflate `master` in place, in the reference's exact order.
 
@@ -309,10 +341,16 @@ def inflate_reference(
     seen: flat uint8 scratch of the grid's size, all zero on entry; it is
     all zero again on return (only the touched region is cleared).
     entries..free_stack: a pool from `new_chunk_pool` (contents ignored).
+    exact_bins: how many of the nearest bins a cell's pending entry is
+    tracked for in `seen` (see `_VISITED`), at most MAX_EXACT_BINS; 0
+    tracks none and pushes every unvisited neighbour, as the reference's
+    loop does. The costs are the same for every value; only the number of
+    entries (time, pool size) changes.
 
     Returns the pool (entries, chunk_next, chunk_count, free_stack), which
     may have been grown; keep it for the next call.
     """
+    exact_bins = max(0, min(exact_bins, n_bins, MAX_EXACT_BINS))
     n_chunks = chunk_next.size
     free_top = 0
     for c in range(n_chunks - 1, -1, -1):
@@ -329,7 +367,7 @@ def inflate_reference(
     if max_i > min_i and max_j > min_j and n_bins > 0:
         while _propagate(
             master, size_x, size_y, min_i, min_j, max_i, max_j,
-            bin_table, cost_table, n_bins, inflate_unknown, seen,
+            bin_table, cost_table, n_bins, inflate_unknown, seen, exact_bins,
             entries, chunk_next, chunk_count, free_stack, bin_head, bin_tail, state,
         ):
             entries, chunk_next, chunk_count, free_stack, free_top = _grow_pool(
@@ -479,3 +517,220 @@ def inflate_distance_transform(
                 dy = abs(q - p)
                 if dx <= r and dy <= r and bin_table[dx, dy] >= 0:
                     _apply_cost(master, base + m, cost_table[dx, dy], inflate_unknown)
+
+
+# --------------------------------------------------------------------------
+# Radius-limited distance transform, by bands of rows
+#
+# For radii up to MAX_BANDED_RADIUS the same nearest-seed costs come faster
+# without the envelope: a cell's nearest seed within the radius is the
+# minimum, over the rows sy within r of its row y, of (squared distance to
+# the nearest seed in row sy) + (sy - y)^2. Each row's squared distances are
+# computed once into a ring of the last 2r + 1 rows; the minimum over the
+# ring runs on whole uint16 rows with numpy's ufuncs (which keep 16-bit
+# lanes: an explicit loop on uint16 is typed int64 by numba and is not
+# vectorised, nor is a loop written inside a prange body, hence the small
+# separate functions). The cost then depends on the squared distance only,
+# given by a table built from, and checked against, the reference's tables.
+
+MAX_BANDED_RADIUS = 127
+# "No seed within the radius": above r*r for any r <= MAX_BANDED_RADIUS,
+# and _FAR + r*r still fits in uint16, so the sums never wrap.
+_FAR = 32767
+
+
+@numba.njit(cache=True, nogil=True)
+def build_cost_by_squared_distance(bin_table, cost_table, cell_radius):
+    """The cost of each squared distance, for the banded transform.
+
+    bin_table int32, cost_table uint8, both (r+2, r+2), from the build_*
+    functions. Returns (table, ok): table uint8 (r*r + 1,), table[dx^2 +
+    dy^2] == cost_table[dx, dy] for every offset within the radius; ok is
+    False when the banded transform cannot reproduce the tables: r >
+    MAX_BANDED_RADIUS, an offset counted within the radius (bin >= 0)
+    whose dx^2 + dy^2 exceeds r^2 or the reverse, or two offsets of one
+    squared distance with different costs (hypot rounding them apart
+    across a cost step). Then use `inflate_distance_transform`.
+    """
+    r = cell_radius
+    if r < 1 or r > MAX_BANDED_RADIUS:
+        return np.zeros(1, dtype=np.uint8), False
+    r2 = r * r
+    table = np.zeros(r2 + 1, dtype=np.uint8)
+    filled = np.zeros(r2 + 1, dtype=np.bool_)
+    n = bin_table.shape[0]
+    for dx in range(n):
+        for dy in range(n):
+            d2 = dx * dx + dy * dy
+            inside = bin_table[dx, dy] >= 0
+            if inside != (d2 <= r2):
+                return table, False
+            if not inside:
+                continue
+            cost = cost_table[dx, dy]
+            if filled[d2] and table[d2] != cost:
+                return table, False
+            table[d2] = cost
+            filled[d2] = True
+    return table, True
+
+
+@numba.njit(cache=True, nogil=True)
+def _row_squared_distances(master, base, x0, width, lo, hi, r, out):
+    """out[k] (uint16, (width,)) = squared distance from column x0 + k to
+    the nearest LETHAL cell among columns [lo, hi) of the row starting at
+    flat index `base`, _FAR beyond r. Returns whether the row has a seed."""
+    out[:] = _FAR
+    found = False
+    x = lo
+    while x < hi:
+        if master[base + x] != _LETHAL:
+            x += 1
+            continue
+        found = True
+        start = x
+        while x < hi and master[base + x] == _LETHAL:
+            x += 1
+        # a run of seeds [start, x): zero inside, k^2 at k cells either side
+        out[start - x0: x - x0] = 0
+        for k in range(1, r + 1):
+            c = start - k - x0
+            if c < 0:
+                break
+            v = k * k
+            if v < out[c]:
+                out[c] = v
+        for k in range(1, r + 1):
+            c = x - 1 + k - x0
+            if c >= width:
+                break
+            v = k * k
+            if v < out[c]:
+                out[c] = v
+    return found
+
+
+# One ufunc a function: with the three of the pair in one body, numba 0.56
+# compiled the last one ten times slower (measured on 4000-cell rows).
+
+
+@numba.njit(cache=True, nogil=True)
+def _min_into(best, values):
+    np.minimum(best, values, best)
+
+
+@numba.njit(cache=True, nogil=True)
+def _min_with_row(best, row, k2, tmp):
+    """best = minimum(best, row + k2), in uint16 lanes."""
+    np.add(row, k2, tmp)
+    _min_into(best, tmp)
+
+
+@numba.njit(cache=True, nogil=True)
+def _min_with_row_pair(best, row_a, row_b, k2, tmp):
+    """best = minimum(best, minimum(row_a, row_b) + k2): the rows k above and k below."""
+    np.minimum(row_a, row_b, tmp)
+    np.add(tmp, k2, tmp)
+    _min_into(best, tmp)
+
+
+@numba.njit(cache=True, nogil=True)
+def _apply_row_costs(master, base, best, r2, cost_by_d2, inflate_unknown):
+    for k in range(best.shape[0]):
+        v = best[k]
+        if v <= r2:
+            _apply_cost(master, base + k, cost_by_d2[v], inflate_unknown)
+
+
+@numba.njit(cache=True, nogil=True)
+def _transform_band(master, size_x, min_i, min_j, max_i, max_j, x0, width, r, cost_by_d2, inflate_unknown, ya, yb):
+    """Rows [ya, yb) of the banded transform (see `inflate_distance_transform_banded`);
+    reads seed rows up to r outside the band, writes only its own rows."""
+    ring_rows = 2 * r + 1
+    ring = np.empty((ring_rows, width), dtype=np.uint16)
+    has_seed = np.zeros(ring_rows, dtype=np.bool_)
+    best = np.empty(width, dtype=np.uint16)
+    tmp = np.empty(width, dtype=np.uint16)
+    r2 = r * r
+    next_row = max(min_j, ya - r)
+    for y in range(ya, yb):
+        lo = max(min_j, y - r)
+        hi = min(max_j, y + r + 1)
+        while next_row < hi:
+            slot = next_row % ring_rows
+            has_seed[slot] = _row_squared_distances(
+                master, next_row * size_x, x0, width, min_i, max_i, r, ring[slot]
+            )
+            next_row += 1
+        if lo >= hi:
+            continue
+        any_seed = False
+        if lo <= y < hi and has_seed[y % ring_rows]:
+            best[:] = ring[y % ring_rows]
+            any_seed = True
+        else:
+            best[:] = _FAR
+        for k in range(1, r + 1):
+            a = y - k
+            b = y + k
+            # only rows of [lo, hi) are in the ring (a slot may hold a stale row)
+            use_a = lo <= a < hi and has_seed[a % ring_rows]
+            use_b = lo <= b < hi and has_seed[b % ring_rows]
+            k2 = np.uint16(k * k)
+            if use_a and use_b:
+                _min_with_row_pair(best, ring[a % ring_rows], ring[b % ring_rows], k2, tmp)
+            elif use_a:
+                _min_with_row(best, ring[a % ring_rows], k2, tmp)
+            elif use_b:
+                _min_with_row(best, ring[b % ring_rows], k2, tmp)
+            else:
+                continue
+            any_seed = True
+        if any_seed:
+            _apply_row_costs(master, y * size_x + x0, best, r2, cost_by_d2, inflate_unknown)
+
+
+@numba.njit(cache=True, nogil=True)
+def inflate_distance_transform_banded(
+    master, size_x, size_y, min_i, min_j, max_i, max_j, cell_radius, cost_by_d2, inflate_unknown
+):
+    """`inflate_distance_transform`'s result, for cell_radius <= MAX_BANDED_RADIUS, serially.
+
+    Same grid, window and radius arguments; cost_by_d2 from
+    `build_cost_by_squared_distance` (whose ok must be True). A cell whose
+    nearest seed (LETHAL cell of the window) is within the radius gets
+    cost_by_d2 of that squared distance, merged with the reference's rule
+    for unknown cells; the others are left alone. Writes the window grown
+    by the radius.
+    """
+    r = cell_radius
+    x0 = max(0, min_i - r)
+    x1 = min(size_x, max_i + r)
+    y0 = max(0, min_j - r)
+    y1 = min(size_y, max_j + r)
+    if x1 <= x0 or y1 <= y0 or max_i <= min_i or max_j <= min_j:
+        return
+    _transform_band(master, size_x, min_i, min_j, max_i, max_j, x0, x1 - x0, r, cost_by_d2, inflate_unknown, y0, y1)
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def inflate_distance_transform_banded_parallel(
+    master, size_x, size_y, min_i, min_j, max_i, max_j, cell_radius, cost_by_d2, inflate_unknown, n_bands
+):
+    """`inflate_distance_transform_banded` on `n_bands` bands of rows in
+    parallel; the bands write disjoint rows, so the result is the same."""
+    r = cell_radius
+    x0 = max(0, min_i - r)
+    x1 = min(size_x, max_i + r)
+    y0 = max(0, min_j - r)
+    y1 = min(size_y, max_j + r)
+    if x1 <= x0 or y1 <= y0 or max_i <= min_i or max_j <= min_j:
+        return
+    n_bands = max(1, n_bands)
+    band_rows = (y1 - y0 + n_bands - 1) // n_bands
+    for band in numba.prange(n_bands):
+        ya = y0 + band * band_rows
+        yb = min(y1, ya + band_rows)
+        if ya < yb:
+            _transform_band(master, size_x, min_i, min_j, max_i, max_j, x0, x1 - x0, r, cost_by_d2,
+                            inflate_unknown, ya, yb)

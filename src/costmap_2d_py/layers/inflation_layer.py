@@ -43,6 +43,7 @@ Propagation, parameter `inflation_mode` (this package's own, default
 import math
 import threading
 
+import numba
 import numpy as np
 
 from ..kernels import inflation as kernels
@@ -64,6 +65,10 @@ _CONFIG = {
 # numba's default "workqueue" threading layer must not run two parallel
 # kernels at once (two costmaps in two threads): serialise the parallel one.
 _PARALLEL_KERNEL_LOCK = threading.Lock()
+
+# The distance transform of a window smaller than this (cells, grown by the
+# radius) runs serially: the threads' start costs more than they save.
+_SERIAL_TRANSFORM_CELLS = 250_000
 
 _INITIAL_POOL_CHUNKS = 64
 # A propagation pool up to this size is kept for the next cycle; a larger one
@@ -103,6 +108,7 @@ class InflationLayer(Layer):
         self._seen = None
         self._bin_table = None
         self._n_bins = 0
+        self._cost_by_d2 = None  # uint8 (r*r + 1,) for the banded transform, or None
         self._pool = None
         self._pool_chunks = _INITIAL_POOL_CHUNKS
 
@@ -184,10 +190,12 @@ class InflationLayer(Layer):
             self._seen = np.zeros(int(costmap.size_x) * int(costmap.size_y), dtype=np.uint8)
 
     def on_footprint_changed(self):
-        self.inscribed_radius = float(self.layered_costmap.get_inscribed_radius())
-        self.cell_inflation_radius = self.cell_distance(self.inflation_radius)
-        self.compute_caches()
-        self.need_reinflation = True
+        # the footprint topic's thread: not in the middle of update_costs
+        with self.inflation_access:
+            self.inscribed_radius = float(self.layered_costmap.get_inscribed_radius())
+            self.cell_inflation_radius = self.cell_distance(self.inflation_radius)
+            self.compute_caches()
+            self.need_reinflation = True
         if self.host is not None:
             self.host.debug(
                 "InflationLayer::onFootprintChanged(): num footprint points: %d, inscribed_radius_ = %.3f,"
@@ -226,6 +234,8 @@ class InflationLayer(Layer):
         self.cached_costs = kernels.build_cost_table(
             self.cached_distances, float(self.resolution), float(self.inscribed_radius), float(self.weight)
         )
+        cost_by_d2, banded = kernels.build_cost_by_squared_distance(self._bin_table, self.cached_costs, r)
+        self._cost_by_d2 = cost_by_d2 if banded else None
 
     def compute_cost(self, distance):
         """Cost (int 0..254) of a cell `distance` cells (float) from a lethal cell."""
@@ -284,11 +294,7 @@ class InflationLayer(Layer):
             max_j = min(size_y, int(max_j) + r)
 
             if self.inflation_mode == "distance_transform":
-                with _PARALLEL_KERNEL_LOCK:
-                    kernels.inflate_distance_transform(
-                        master, size_x, size_y, min_i, min_j, max_i, max_j, r,
-                        self._bin_table, self.cached_costs, bool(self.inflate_unknown),
-                    )
+                self._inflate_distance_transform(master, size_x, size_y, min_i, min_j, max_i, max_j, r)
                 return
 
             n_cells = size_x * size_y
@@ -306,6 +312,31 @@ class InflationLayer(Layer):
             )
             self._pool_chunks = pool[1].size
             self._pool = pool if pool[0].nbytes <= _POOL_KEEP_BYTES else None
+
+    def _inflate_distance_transform(self, master, size_x, size_y, min_i, min_j, max_i, max_j, r):
+        """The distance-transform mode on the (grown) window: the banded
+        kernel where its table applies (r <= 127), else the envelope; both
+        give the same costs."""
+        inflate_unknown = bool(self.inflate_unknown)
+        cost_by_d2 = self._cost_by_d2
+        if cost_by_d2 is None or cost_by_d2.size != r * r + 1:
+            with _PARALLEL_KERNEL_LOCK:
+                kernels.inflate_distance_transform(
+                    master, size_x, size_y, min_i, min_j, max_i, max_j, r,
+                    self._bin_table, self.cached_costs, inflate_unknown,
+                )
+            return
+        cells = (min(size_x, max_i + r) - max(0, min_i - r)) * (min(size_y, max_j + r) - max(0, min_j - r))
+        if cells < _SERIAL_TRANSFORM_CELLS:
+            kernels.inflate_distance_transform_banded(
+                master, size_x, size_y, min_i, min_j, max_i, max_j, r, cost_by_d2, inflate_unknown
+            )
+            return
+        with _PARALLEL_KERNEL_LOCK:
+            kernels.inflate_distance_transform_banded_parallel(
+                master, size_x, size_y, min_i, min_j, max_i, max_j, r, cost_by_d2, inflate_unknown,
+                numba.get_num_threads(),
+            )
 
     def _warn(self, text):
         if self.host is not None:

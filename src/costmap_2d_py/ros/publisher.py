@@ -4,7 +4,7 @@ The reference's Costmap2DPublisher, written against the host interface:
 
 * costs become occupancy values through one 256-entry table (0 -> 0,
   1..252 -> 1..98, 253 -> 99, 254 -> 100, 255 -> -1), applied to a whole
-  array at once;
+  array at once by a kernel (kernels/translate.py);
 * `update_bounds` accumulates the cell window changed since the last
   publish; `publish_costmap` sends the full grid when the grid's size,
   resolution (compared as float32, the message's type) or origin changed
@@ -30,6 +30,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from .. import cost_values
+from ..kernels.translate import translate_rows
 
 OCCUPANCY_GRID = "nav_msgs/OccupancyGrid"
 OCCUPANCY_GRID_UPDATE = "map_msgs/OccupancyGridUpdate"
@@ -57,7 +58,12 @@ def translate_costs(costs):
     costs = np.asarray(costs)
     if costs.dtype != np.uint8:
         raise TypeError("translate_costs takes a uint8 cost array, got dtype %s" % costs.dtype)
-    return np.take(COST_TRANSLATION_TABLE, costs)
+    out = np.empty(costs.shape, dtype=np.int8)
+    if costs.size:
+        # a window of the grid stays a strided 2D view; other shapes go flat
+        rows = costs if costs.ndim == 2 else costs.reshape(1, -1)
+        translate_rows(rows, COST_TRANSLATION_TABLE, out.reshape(rows.shape))
+    return out
 
 
 def make_header(frame_id, stamp):
@@ -203,8 +209,15 @@ class Costmap2DPublisher:
         SubscribeListener.peer_subscribe gives one); without it the converted
         message is only returned. Like the reference this also becomes the
         grid the next publish_costmap compares against.
+
+        Before the costmap has a size (a subscriber that connects while the
+        node starts) there is no grid to give: nothing is sent, None is
+        returned, and the first publish_costmap sends the full grid.
         """
-        message = self.convert(OCCUPANCY_GRID, self.prepare_grid())
+        with self._mutex():
+            if self.costmap.size_x == 0 or self.costmap.size_y == 0 or not self.costmap.resolution > 0.0:
+                return None
+            message = self.convert(OCCUPANCY_GRID, self.prepare_grid())
         if peer_publish is not None:
             peer_publish(message)
         return message

@@ -117,6 +117,24 @@ def clamp_value(kind, value, low, high):
     return value
 
 
+def refuse_non_finite(fields, config, previous, log, cfg_name):
+    """Put back the previous value of every double field that is NaN or
+    infinite in `config` (a request's values, dict): the server's clamp lets
+    NaN through (every comparison with it is false) and an unbounded field
+    takes inf, and either would reach the grid's geometry or the footprint.
+    One `log("warn", text)` line per refused field. Returns `config`."""
+    for name, kind, _, _, _ in fields:
+        if kind != "double" or name not in config:
+            continue
+        value = config[name]
+        if isinstance(value, float) and not math.isfinite(value):
+            kept = previous.get(name)
+            log("warn", "dynamic_reconfigure %s: %s = %r is not a finite number; keeping %r"
+                % (cfg_name, name, value, kept))
+            config[name] = kept
+    return config
+
+
 def read_config(fields, host):
     """The cfg's fields read from the host's (relative) parameters, coerced
     and clamped: a dict name -> value."""
@@ -144,7 +162,8 @@ class ParamReconfigure:
         self.fields = tuple(fields)
         self.host = host
         self.callback = callback
-        self.config = read_config(self.fields, host)
+        self.config = refuse_non_finite(self.fields, read_config(self.fields, host),
+                                        {f[0]: f[2] for f in self.fields}, host.log, "start-up")
         self._apply(self.config)
 
     def _apply(self, config):
@@ -163,6 +182,7 @@ class ParamReconfigure:
                 raise KeyError("%s is not a field of this configuration" % name)
             _, kind, default, low, high = by_name[name]
             config[name] = clamp_value(kind, coerce_value(kind, value, config[name]), low, high)
+        refuse_non_finite(self.fields, config, self.config, self.host.log, "request")
         self.config = config
         self._apply(config)
         return dict(config)
@@ -175,9 +195,31 @@ class ParamReconfigure:
 # With ROS
 
 
+def _skip_dynamic_reconfigure_manifest():
+    """Spare the import of dynamic_reconfigure its roslib.load_manifest.
+
+    Its modules call roslib.load_manifest('dynamic_reconfigure') when first
+    imported, which crawls the whole ROS package path (0.2-0.3 s of a
+    node's start) only to find a catkin package, for which it adds nothing
+    to sys.path. When the Python package is importable as installed, that
+    is the outcome anyway: record it as done, as roslib itself would."""
+    import importlib.util
+
+    try:
+        import roslib.launcher
+    except ImportError:
+        return
+    bootstrapped = getattr(roslib.launcher, "_bootstrapped", None)
+    if not isinstance(bootstrapped, list) or "dynamic_reconfigure" in bootstrapped:
+        return
+    if importlib.util.find_spec("dynamic_reconfigure") is not None:
+        bootstrapped.append("dynamic_reconfigure")
+
+
 def _load_cfg_module(cfg_name):
     import importlib
 
+    _skip_dynamic_reconfigure_manifest()
     return importlib.import_module("costmap_2d_py.cfg.%sConfig" % cfg_name)
 
 
@@ -198,6 +240,8 @@ class RosReconfigureServer:
 
     def __init__(self, cfg_name, namespace, callback):
         import rospy
+
+        _skip_dynamic_reconfigure_manifest()
         from dynamic_reconfigure.server import Server
 
         module = _load_cfg_module(cfg_name)
@@ -216,10 +260,25 @@ class RosReconfigureServer:
                     inner.config[name] = coerce_value(kind, raw, default)
 
         names = [f[0] for f in fields]
+        previous = {f[0]: f[2] for f in fields}  # the cfg's defaults until the first configuration
+
+        def log(level, text):
+            (rospy.logwarn if level == "warn" else rospy.loginfo)(text)
 
         def on_config(config, level):
+            # A request may carry fields the cfg does not have (the standard
+            # client refuses them, a raw service call does not); the server
+            # would keep them in its config for good. Say so and drop them.
+            unknown = sorted(k for k in config if k not in names and k != "groups")
+            for name in unknown:
+                rospy.logwarn("dynamic_reconfigure %s at %s: ignoring %s, which is not a field of %s.cfg"
+                              % (cfg_name, namespace, name, cfg_name))
+                del config[name]
+            refuse_non_finite(fields, config, previous, log, "%s at %s" % (cfg_name, namespace))
             values = {name: config[name] for name in names if name in config}
             self.callback(dict(values))
+            previous.clear()
+            previous.update(values)
             return config
 
         self._server = _RoscppReadingServer(module, on_config, namespace=namespace.rstrip("/") + "/")
