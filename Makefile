@@ -50,7 +50,7 @@ APT_PACKAGES := \
 	python3-visualization-msgs ros-visualization-msgs \
 	python3-pytest
 
-.PHONY: deps build unit rostest run-unit run-rostest test demo bench clean
+.PHONY: deps build unit rostest run-unit run-rostest test demo bench soak clean
 
 # Silent and quick when everything is there: one dpkg-query for all packages.
 deps:
@@ -156,6 +156,12 @@ demo: build
 # BENCH_ARGS is passed on, e.g. make bench BENCH_ARGS=--quick.
 bench: build
 	@bash -c '$(IN_DEVEL) cd $(CURDIR) && $(PY) bench/run_all.py $(BENCH_ARGS)'
+
+# The soak run (bench/soak.py): SOAK_SECONDS of the node under a 40 Hz laser
+# and a 15 Hz 50 000-point cloud; prints rates, CPU per cycle and RSS.
+SOAK_SECONDS ?= 600
+soak: build
+	@bash -c '$(IN_DEVEL) cd $(CURDIR) && $(PY) bench/soak.py --seconds $(SOAK_SECONDS)'
 
 clean:
 	rm -rf build

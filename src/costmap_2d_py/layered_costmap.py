@@ -89,11 +89,15 @@ class LayeredCostmap:
                 plugin.match_size()
 
     def set_footprint(self, footprint):
-        """Set the footprint (N, 2) metres; recompute the radii; notify plugins."""
-        self.footprint = np.asarray(footprint, dtype=np.float64).reshape(-1, 2)
-        self.inscribed_radius, self.circumscribed_radius = calculate_min_and_max_distances(self.footprint)
-        for plugin in self.plugins:
-            plugin.on_footprint_changed()
+        """Set the footprint (N, 2) metres; recompute the radii; notify plugins.
+
+        Takes the master grid's mutex: a footprint from the topic's thread
+        lands between two update cycles, never inside one."""
+        with self.costmap.get_mutex():
+            self.footprint = np.asarray(footprint, dtype=np.float64).reshape(-1, 2)
+            self.inscribed_radius, self.circumscribed_radius = calculate_min_and_max_distances(self.footprint)
+            for plugin in self.plugins:
+                plugin.on_footprint_changed()
 
     def set_logger(self, log, clock=None):
         """log(level, text) receives the warnings of update_map; clock() gives

@@ -104,13 +104,17 @@ class ObservationBuffer:
     to each Observation. host: gives lookup_transform, now() and logging.
     global_frame: the costmap's frame. sensor_frame: the frame of the sensor
     origin ("" = the cloud's own frame). tf_tolerance: seconds, for
-    set_global_frame.
+    set_global_frame. stale_warn_period: seconds between two "has not been
+    updated" warnings (0: every check, as the reference).
     """
 
     def __init__(self, topic_name, observation_keep_time, expected_update_rate, min_obstacle_height,
                  max_obstacle_height, obstacle_range, raytrace_range, host, global_frame, sensor_frame,
-                 tf_tolerance):
+                 tf_tolerance, stale_warn_period=0.0):
         self.host = host
+        # 0: warn at every is_current() that finds the buffer stale, as the
+        # reference does (every update cycle); > 0: at most once a period.
+        self.stale_warn_period = float(stale_warn_period)
         self.topic_name = topic_name
         self.observation_keep_time_nsec = sec_to_nsec(observation_keep_time)
         self.expected_update_rate_nsec = sec_to_nsec(expected_update_rate)
@@ -223,9 +227,12 @@ class ObservationBuffer:
         expected = _duration_to_sec(self.expected_update_rate_nsec)
         current = elapsed <= expected
         if not current:
-            self.host.warn(
-                "The %s observation buffer has not been updated for %.2f seconds, and it should be updated every "
-                "%.2f seconds." % (self.topic_name, elapsed, expected))
+            text = ("The %s observation buffer has not been updated for %.2f seconds, and it should be updated "
+                    "every %.2f seconds." % (self.topic_name, elapsed, expected))
+            if self.stale_warn_period > 0.0:
+                self.host.warn_throttle(self.stale_warn_period, text, key=("stale observation buffer", id(self)))
+            else:
+                self.host.warn(text)
         return current
 
     def reset_last_updated(self):

@@ -113,6 +113,13 @@ def _ranges_array(values):
     return arr.astype(np.float32, copy=False)
 
 
+def _ranges_length(scan):
+    try:
+        return len(scan.ranges)
+    except TypeError:
+        raise SensorDataError("ranges", type(scan.ranges).__name__, "is not a sequence of numbers") from None
+
+
 def check_scan_duration(scan):
     """Reject a scan whose end time ros::Time cannot represent.
 
@@ -121,7 +128,7 @@ def check_scan_duration(scan):
     throw when that leaves the 32-bit range (or is NaN), and the obstacle
     layer then drops the scan.
     """
-    n = len(scan.ranges)
+    n = _ranges_length(scan)
     if n == 0:
         return
     time_increment = _scalar_float32(scan, "time_increment")
@@ -134,6 +141,35 @@ def check_scan_duration(scan):
     if not (0.0 <= end < _UINT32_LIMIT):
         raise SensorDataError("time_increment", float(time_increment),
                               "puts the last beam at t = %r s, out of ros::Time's range" % end)
+
+
+def check_scan_geometry(scan):
+    """Reject a scan whose angle fields contradict its ranges.
+
+    The projection itself (laser_scan_to_points, as laser_geometry) trusts
+    len(ranges) and angle_increment whatever angle_max says, so such a
+    scan would put beams where the sensor never looked. A beam count off by
+    one from (angle_max - angle_min) / angle_increment + 1 is common in
+    drivers and accepted; more is refused, and so is an angle_increment
+    whose sign disagrees with angle_max - angle_min.
+    """
+    angle_min = _scalar_float32(scan, "angle_min")
+    angle_max = _scalar_float32(scan, "angle_max")
+    angle_increment = _scalar_float32(scan, "angle_increment")
+    if not (np.isfinite(angle_min) and np.isfinite(angle_max) and np.isfinite(angle_increment)) \
+            or angle_increment == 0:
+        return  # laser_scan_to_points names these
+    span = float(angle_max) - float(angle_min)
+    if span != 0.0 and (span > 0.0) != (float(angle_increment) > 0.0):
+        raise SensorDataError("angle_increment", float(angle_increment),
+                              "has the wrong sign for angle_min %r .. angle_max %r"
+                              % (float(angle_min), float(angle_max)))
+    count = _ranges_length(scan)
+    implied = span / float(angle_increment) + 1.0
+    if abs(count - implied) > 1.5:
+        raise SensorDataError("ranges", "%d readings" % count,
+                              "angle_min %r .. angle_max %r every angle_increment %r implies %.0f"
+                              % (float(angle_min), float(angle_max), float(angle_increment), implied))
 
 
 def laser_scan_to_points(scan, inf_is_valid=False, high_fidelity=True):
@@ -292,8 +328,10 @@ def point_cloud_to_points(cloud):
         arr = np.asarray(points, dtype=np.float32)
         if arr.ndim != 2 or arr.shape[1] != 3:
             raise SensorDataError("points", "shape %s" % (arr.shape,), "is not (N, 3)")
+        _check_channels(cloud, arr.shape[0])
         return np.ascontiguousarray(arr)
     n = len(points)
+    _check_channels(cloud, n)
     # attrgetter + chain run in C: no Python bytecode per point
     try:
         flat = np.fromiter(itertools.chain.from_iterable(map(operator.attrgetter("x", "y", "z"), points)),
@@ -303,3 +341,18 @@ def point_cloud_to_points(cloud):
     except (TypeError, ValueError):
         raise SensorDataError("points", "%d entries" % n, "an entry has a non-numeric coordinate") from None
     return flat.reshape(n, 3)
+
+
+def _check_channels(cloud, n_points):
+    """A channel with fewer values than points: convertPointCloudToPointCloud2
+    would read past its end, so the message is refused."""
+    for index, channel in enumerate(getattr(cloud, "channels", None) or ()):
+        values = getattr(channel, "values", ())
+        try:
+            count = len(values)
+        except TypeError:
+            raise SensorDataError("channels[%d].values" % index, type(values).__name__, "is not a sequence") from None
+        if count < n_points:
+            raise SensorDataError("channels[%d].values" % index, "%d value%s" % (count, "" if count == 1 else "s"),
+                                  "channel %r has fewer values than the %d points"
+                                  % (str(getattr(channel, "name", "")), n_points))

@@ -9,6 +9,7 @@ footprint rules, the plugin names, the stop/pause life cycle.
 
 import math
 import os
+import threading
 import time
 from types import SimpleNamespace as NS
 
@@ -641,5 +642,23 @@ def test_missed_rate_warning():
     try:
         text = "Map update loop missed its desired rate of 5.0000Hz... the loop actually took 0.5000 seconds"
         assert _wait_for(lambda: ("warn", text) in list(host.logs))
+    finally:
+        cm.shutdown()
+
+
+def test_zero_update_frequency_runs_no_loop_and_start_returns():
+    """As the reference: update_frequency 0 constructs no loop thread, and
+    stop() then start() returns at once instead of waiting for a cycle."""
+    RecordingLayer.instances = []
+    cm, host = make_costmap({"plugins": [{"name": "rec", "type": "recording"}], "update_frequency": 0.0},
+                            update_loop=True)
+    try:
+        assert cm._update_thread is None
+        cm.stop()
+        done = threading.Event()
+        worker = threading.Thread(target=lambda: (cm.start(), done.set()), daemon=True)
+        worker.start()
+        assert done.wait(2.0), "start() blocked with no update loop to wait for"
+        assert host.publication("/costmap_node/costmap/footprint").messages == []
     finally:
         cm.shutdown()

@@ -755,3 +755,19 @@ def test_kernels_match_the_reference_loops_on_random_observations():
         want = _reference_mark(oracle, obs, _reference_raytrace(oracle, obs, start))
         assert got == want, trial
         assert np.array_equal(olayer.costmap, oracle.costmap), trial
+
+
+def test_no_return_readings_are_kept_and_named_once_a_minute():
+    """NaN / inf / out-of-range readings give no point (REP 117, as the
+    reference) and one info line per minute per source names them."""
+    node, layers, olayer = make_sensor_layer({"laser": LASER})
+    scan = [1.0, float("nan"), float("inf"), float("-inf"), 0.01, 6.0, 2.0]
+    node.root.publish("/scan", make_scan(scan, range_max=6.0, range_min=0.05))
+    node.root.publish("/scan", make_scan(scan, stamp=10.0, range_max=6.0, range_min=0.05))
+    (obs,) = olayer.observation_buffers[0].get_observations()
+    assert obs.cloud.shape == (2, 3)  # the 1.0 and 2.0 m readings
+    notes = [text for level, text in node.root.logs if level == "info" and "give no point" in text]
+    assert notes == [
+        "%s: source laser: 5 of 7 LaserScan ranges give no point (NaN 1, +inf 1, -inf 1, below range_min 1, "
+        "at or above range_max 1); they neither mark nor clear" % olayer.name
+    ]

@@ -349,7 +349,32 @@ class ObstacleLayer(CostmapLayer):
         except AttributeError as error:
             self.drop_message(source, "LaserScan", "?", "the message lacks a field (%s)" % error)
             return
+        self._note_no_return_readings(source, message, inf_is_valid)
         self._buffer(buffer, points, message.header)
+
+    def _note_no_return_readings(self, source, message, inf_is_valid):
+        """NaN, inf and out-of-range readings are valid (REP 117) and, as in
+        the reference, mark and clear nothing; say so at most once a minute
+        per source, so a user whose sensor leaves no trace learns why."""
+        ranges = np.asarray(message.ranges, dtype=np.float32)
+        if ranges.size == 0:
+            return
+        nan = int(np.count_nonzero(np.isnan(ranges)))
+        pos_inf = int(np.count_nonzero(np.isposinf(ranges)))
+        neg_inf = int(np.count_nonzero(np.isneginf(ranges)))
+        finite = ranges[np.isfinite(ranges)]
+        below = int(np.count_nonzero(finite < np.float32(message.range_min)))
+        at_or_above = int(np.count_nonzero(finite >= np.float32(message.range_max)))
+        unused = nan + neg_inf + below + at_or_above + (0 if inf_is_valid else pos_inf)
+        if unused == 0:
+            return
+        self.host.log_throttle(
+            60.0, "info",
+            "%s: source %s: %d of %d LaserScan ranges give no point (NaN %d, +inf %d, -inf %d, below range_min %d, "
+            "at or above range_max %d)%s; they neither mark nor clear"
+            % (self.name, source, unused, ranges.size, nan, pos_inf, neg_inf, below, at_or_above,
+               "; +inf is taken as range_max (inf_is_valid)" if inf_is_valid else ""),
+            key=(self.name, source, "no_return"))
 
     def laser_scan_callback(self, message, buffer):
         """A LaserScan that passed the transform wait: project it, buffer it."""

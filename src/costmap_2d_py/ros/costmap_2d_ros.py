@@ -202,6 +202,7 @@ class Costmap2DROS:
         self.publish_cycle_ns = -_NS_PER_S
         self.last_publish_ns = 0
         self.map_update_frequency = 0.0
+        self.pose_available = True  # until an update cycle finds none
         self.stop_updates = False
         self.initialized = True
         self.stopped = False
@@ -351,7 +352,8 @@ class Costmap2DROS:
             self.old_config = dict(config)
 
             self.map_update_frequency = map_update_frequency
-            if self._use_threads:
+            # as the reference: no loop thread at all for a frequency of 0
+            if self._use_threads and map_update_frequency > 0.0:
                 self._start_update_loop(map_update_frequency)
 
     def _read_footprint_from_config(self, new_config, old_config):
@@ -396,9 +398,14 @@ class Costmap2DROS:
             return
         try:
             points = footprint_mod.to_point_vector(polygon)
+            problem = _footprint_problem(points)
         except (AttributeError, TypeError, ValueError) as exc:
-            self.host.error_throttle(1.0, "%s: dropping a footprint message on %s: %s"
-                                     % (self.name, self.host.resolve("footprint"), exc), key="footprint_msg")
+            problem = str(exc)
+        if problem is not None:
+            # the reference takes any polygon; fewer than 3 points make the
+            # inscribed radius DBL_MAX, an empty one stops every update cycle
+            self.host.error_throttle(1.0, "%s: dropping a footprint message on %s: %s; keeping the current footprint"
+                                     % (self.name, self.host.resolve("footprint"), problem), key="footprint_msg")
             return
         self.set_unpadded_robot_footprint(points)
 
@@ -462,6 +469,7 @@ class Costmap2DROS:
         if self.stop_updates:
             return False
         pose = self.get_robot_pose()
+        self.pose_available = pose is not None
         if pose is None:
             return False
         x, y, yaw, _ = pose
@@ -479,8 +487,10 @@ class Costmap2DROS:
             return False
         x0, xn, y0, yn = self.layered_costmap.get_updated_bounds()
         self.publisher.update_bounds(x0, xn, y0, yn)
-        now_ns = time_ns(self.host.now())
-        if self.last_publish_ns + self.publish_cycle_ns < now_ns:
+        now_ns = self._now_ns()
+        # after a jump back in time (a bag played again) publish at once: the
+        # reference waits until the clock is back where it was
+        if self.last_publish_ns + self.publish_cycle_ns < now_ns or now_ns < self.last_publish_ns:
             self.publisher.publish_costmap()
             self.last_publish_ns = now_ns
             return True
@@ -488,7 +498,9 @@ class Costmap2DROS:
 
     # -- threads -------------------------------------------------------------------
     def _now_ns(self):
-        return time_ns(self.host.now())
+        # exact integer time where the host has it (ros::Time compares integers)
+        now_ns = getattr(self.host, "now_ns", None)
+        return now_ns() if now_ns is not None else time_ns(self.host.now())
 
     def _start_update_loop(self, frequency):
         self._update_stop = threading.Event()
@@ -552,7 +564,8 @@ class Costmap2DROS:
     # -- life cycle ------------------------------------------------------------------
     def _wait_initialized(self):
         # Only a running loop can complete the cycle waited for.
-        while self._update_thread is not None and self._host_ok() and not self.initialized:
+        while (self._update_thread is not None and self._update_thread.is_alive() and self._host_ok()
+               and not self.initialized):
             time.sleep(0.01)
 
     def start(self):
@@ -611,7 +624,10 @@ class Costmap2DROS:
 
     # -- accessors -------------------------------------------------------------------
     def is_current(self):
-        return self.layered_costmap.is_current()
+        """Every enabled layer is current (the reference's rule) and the last
+        update cycle had a robot pose: without one nothing is updated, while
+        the reference keeps reporting the verdict of its last cycle."""
+        return self.pose_available and self.layered_costmap.is_current()
 
     def is_stopped(self):
         return self.stopped
@@ -633,6 +649,17 @@ class Costmap2DROS:
 
     def get_base_frame_id(self):
         return self.robot_base_frame
+
+
+def _footprint_problem(points):
+    """What makes an (N, 2) footprint unusable (fewer than 3 points, a
+    coordinate that is not finite), or None."""
+    if points.shape[0] < 3:
+        return "it has %d points, a footprint needs at least 3" % points.shape[0]
+    if not np.isfinite(points).all():
+        bad = points[~np.isfinite(points).all(axis=1)][0]
+        return "the point (%r, %r) is not finite" % (float(bad[0]), float(bad[1]))
+    return None
 
 
 def _polygon_stamped(frame_id, stamp, points32):

@@ -356,6 +356,10 @@ class RosHost(Host):
         recent[seconds] = t
         return seconds
 
+    def now_ns(self):
+        """ROS time in integer nanoseconds, exact (no float round trip)."""
+        return rospy.Time.now().to_nsec()
+
     def sleep(self, seconds):
         """Sleep in ROS time; returns early (quietly) at shutdown or when
         simulated time jumps back."""
