@@ -29,7 +29,6 @@ import argparse
 import os
 import shutil
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
@@ -39,6 +38,8 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import common  # noqa: E402
 
+from costmap_2d_py.ros.demo import free_port  # noqa: E402
+
 import numpy as np  # noqa: E402
 
 CASE = "static_only"
@@ -47,13 +48,6 @@ COSTMAP_TOPIC = "/costmap_node/costmap/costmap"
 UPDATES_TOPIC = "/costmap_node/costmap/costmap_updates"
 STEADY_SECONDS = 6.0
 
-
-def free_port():
-    sock = socket.socket()
-    sock.bind(("127.0.0.1", 0))
-    port = sock.getsockname()[1]
-    sock.close()
-    return port
 
 
 class Processes:

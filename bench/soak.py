@@ -38,7 +38,6 @@ import json
 import math
 import os
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
@@ -48,6 +47,8 @@ import time
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(REPO, "src"))
 os.environ.setdefault("NUMBA_CACHE_DIR", os.path.join(REPO, "build", "numba_cache"))
+
+from costmap_2d_py.ros.demo import free_port  # noqa: E402
 
 NODE_NAME = "costmap_node"
 COSTMAPS = {
@@ -76,13 +77,6 @@ def progress(text):
     sys.stderr.write("[soak] %s\n" % text)
     sys.stderr.flush()
 
-
-def free_port():
-    sock = socket.socket()
-    sock.bind(("127.0.0.1", 0))
-    port = sock.getsockname()[1]
-    sock.close()
-    return port
 
 
 def node_params():
