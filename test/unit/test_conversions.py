@@ -254,3 +254,31 @@ def test_voxel_grid_message_header_form_and_size_check():
     voxel["size_x"] = 3
     with pytest.raises(ValueError):
         conversions.voxel_grid_message(voxel)
+
+
+def test_point_cloud_light_message_serializes_like_genpy():
+    """The voxel layer's clearing_endpoints: an (N, 3) float32 block gives the
+    same bytes as genpy's per-point serialization, and reads back."""
+    import io
+
+    from geometry_msgs.msg import Point32 as P32
+    from sensor_msgs.msg import PointCloud
+
+    points = np.array([[1.5, -2.25, 0.1], [0.0, 3.0, -1.0], [1e-3, 2e3, 7.0]], dtype=np.float32)
+    light = {"header": {"frame_id": "odom", "stamp": 12.5, "seq": 0}, "points": points, "channels": []}
+    msg = conversions.to_message("sensor_msgs/PointCloud", light)
+    packed = io.BytesIO()
+    msg.serialize(packed)
+
+    plain = PointCloud()
+    plain.header.frame_id = "odom"
+    plain.header.stamp.secs, plain.header.stamp.nsecs = 12, 500000000
+    plain.points = [P32(*p) for p in points.tolist()]
+    expected = io.BytesIO()
+    plain.serialize(expected)
+    assert packed.getvalue() == expected.getvalue()
+
+    back = PointCloud()
+    back.deserialize(packed.getvalue())
+    assert [(p.x, p.y, p.z) for p in back.points] == [tuple(p) for p in points.tolist()]
+    assert back.header.frame_id == "odom" and back.channels == []

@@ -9,8 +9,10 @@ deserialized with np.frombuffer (a read-only view of the received bytes).
 Stamps: float seconds (the host clock) or anything with secs/nsecs.
 """
 
+import io
 import math
 import os
+import struct
 
 import genpy
 import numpy as np
@@ -18,6 +20,7 @@ from geometry_msgs.msg import Point32, PolygonStamped
 from map_msgs.msg import OccupancyGridUpdate
 from nav_msgs.msg import OccupancyGrid
 from rospy.numpy_msg import numpy_msg
+from sensor_msgs.msg import PointCloud
 from std_msgs.msg import Header
 
 from .. import maps
@@ -338,6 +341,45 @@ def voxel_grid_message(voxel_grid):
     return msg
 
 
+class _PackedPointCloud(PointCloud):
+    """sensor_msgs/PointCloud whose points are an (N, 3) float32 array,
+    serialized as one block (genpy would build a Point32 object per point)."""
+
+    __slots__ = ("packed_points",)
+
+    def __init__(self, *args, **kwds):
+        super().__init__(*args, **kwds)
+        self.packed_points = np.zeros((0, 3), dtype=np.float32)
+
+    def serialize(self, buff):
+        head = io.BytesIO()
+        points, channels = self.points, self.channels
+        self.points, self.channels = [], []
+        try:
+            PointCloud.serialize(self, head)
+        finally:
+            self.points, self.channels = points, channels
+        # header, then uint32 0 (points) and uint32 0 (channels): keep the header
+        buff.write(head.getvalue()[:-8])
+        cloud = np.ascontiguousarray(self.packed_points, dtype="<f4")
+        buff.write(struct.pack("<I", cloud.shape[0]))
+        buff.write(cloud.tobytes())
+        buff.write(struct.pack("<I", 0))
+
+
+def point_cloud_message(light):
+    """{header {frame_id, stamp}, points (N, 3) float32, channels []} ->
+    sensor_msgs/PointCloud (the voxel layer's clearing_endpoints)."""
+    header = _field(light, "header")
+    points = np.asarray(_field(light, "points"), dtype=np.float32).reshape(-1, 3)
+    if _field(light, "channels"):
+        raise ValueError("PointCloud channels are not supported by the packed conversion")
+    msg = _PackedPointCloud()
+    msg.header = make_header(_field(header, "frame_id", ""), _field(header, "stamp", 0.0))
+    msg.packed_points = points
+    return msg
+
+
 # --------------------------------------------------------------------------
 # The publisher's light messages -> real ones
 
@@ -346,6 +388,7 @@ _TO_MESSAGE = {
     "nav_msgs/OccupancyGrid": grid_to_message,
     "map_msgs/OccupancyGridUpdate": update_to_message,
     "costmap_2d_py/VoxelGrid": voxel_grid_message,
+    "sensor_msgs/PointCloud": point_cloud_message,
 }
 
 
