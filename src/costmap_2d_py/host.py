@@ -421,7 +421,8 @@ class Host:
     def advertise(self, topic, type_name, latch=False, queue_size=1):
         raise NotImplementedError
 
-    # transforms
+    # transforms: `stamp` is float seconds (0 = the latest) or anything with
+    # secs and nsecs (a header stamp, a Stamp), which stays exact
     def lookup_transform(self, target_frame, source_frame, stamp, timeout=0.0):
         raise NotImplementedError
 

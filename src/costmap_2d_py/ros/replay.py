@@ -34,13 +34,11 @@ NS_PER_S = 10 ** 9
 
 
 def _to_time(stamp):
-    """Float seconds, int nanoseconds or a genpy Time -> genpy Time."""
+    """Float seconds, or anything with secs and nsecs (genpy Time, host.Stamp) -> genpy Time."""
     import genpy
 
     if hasattr(stamp, "secs") and hasattr(stamp, "nsecs"):
         return genpy.Time(stamp.secs, stamp.nsecs)
-    if isinstance(stamp, (int, np.integer)) and not isinstance(stamp, bool) and stamp > 10 ** 12:
-        return genpy.Time(int(stamp) // NS_PER_S, int(stamp) % NS_PER_S)
     ns = int(round(float(stamp) * NS_PER_S))
     return genpy.Time(ns // NS_PER_S, ns % NS_PER_S)
 
@@ -124,12 +122,9 @@ def read_bag_events(bag_path):
     classes = {}
     events = []
     with rosbag.Bag(bag_path) as bag:
-        latched = {}
-        for conn in bag._connections.values():
-            flag = conn.header.get("latching", b"0")
-            latched[conn.topic] = flag in (b"1", "1")
-        for topic, raw, t in bag.read_messages(raw=True):
+        for topic, raw, t, header in bag.read_messages(raw=True, return_connection_header=True):
             datatype, data, md5sum = raw[0], raw[1], raw[2]
+            latched = header.get("latching", b"0") in (b"1", "1")
             cls = classes.get(datatype)
             if cls is None:
                 cls = roslib.message.get_message_class(datatype)
@@ -140,7 +135,7 @@ def read_bag_events(bag_path):
                 classes[datatype] = cls
             msg = cls()
             msg.deserialize(data)
-            events.append((t.secs * NS_PER_S + t.nsecs, topic, msg, latched.get(topic, False)))
+            events.append((t.secs * NS_PER_S + t.nsecs, topic, msg, latched))
     return events
 
 
