@@ -277,6 +277,17 @@ def quaternion_to_matrix(q):
     )
 
 
+def quaternion_to_yaw(x, y, z, w):
+    """tf2::getYaw of a quaternion (radians), including its gimbal-lock branches."""
+    sqx, sqy, sqz, sqw = x * x, y * y, z * z, w * w
+    sarg = -2.0 * (x * z - w * y) / (sqx + sqy + sqz + sqw)
+    if sarg <= -0.99999:
+        return -2.0 * math.atan2(y, x)
+    if sarg >= 0.99999:
+        return 2.0 * math.atan2(y, x)
+    return math.atan2(2.0 * (x * y + w * z), sqw + sqx - sqy - sqz)
+
+
 def matrix_to_quaternion(m):
     """3x3 rotation matrix -> (x, y, z, w), as tf2's Matrix3x3::getRotation
     (largest-diagonal branch selection, so it is exact for the identity)."""

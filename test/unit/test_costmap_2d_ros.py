@@ -29,7 +29,8 @@ from costmap_2d_py.host import (
 )
 from costmap_2d_py.layer import Layer
 from costmap_2d_py.ros import reconfigure
-from costmap_2d_py.ros.costmap_2d_ros import Costmap2DROS, duration_ns, pose_from_transform, tf2_get_yaw
+from costmap_2d_py.host import quaternion_to_yaw
+from costmap_2d_py.ros.costmap_2d_ros import Costmap2DROS, duration_ns, pose_from_transform
 from costmap_2d_py.ros.plugin_loader import ClassLoader, PluginError
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -376,7 +377,7 @@ def test_get_robot_pose_error_texts_are_throttled(error, text):
 def test_yaw_follows_tf2_get_rotation_and_get_yaw():
     # gimbal lock (pitch 90 deg): tf2::getYaw's special branch
     half = math.sqrt(0.5)
-    assert tf2_get_yaw((0.0, half, 0.0, half)) == 2 * math.atan2(half, 0.0)
+    assert quaternion_to_yaw(0.0, half, 0.0, half) == 2 * math.atan2(half, 0.0)
     # the pose of a transform: the quaternion is rebuilt from the matrix first
     q = (0.01, -0.02, math.sin(1.1), math.cos(1.1))
     transform = Transform.from_quaternion((3.0, 4.0, 5.0), q)

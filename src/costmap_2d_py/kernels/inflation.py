@@ -194,6 +194,22 @@ _PHASE_SEEDS, _PHASE_BINS = 0, 1
 
 
 @numba.njit(cache=True, nogil=True)
+def _apply_cost(master, index, cost, inflate_unknown):
+    """The reference's rule for writing an inflation cost: an unknown cell takes
+    it only if it is lethal-inscribed (or any cost > 0 with inflate_unknown);
+    a known cell keeps the larger of the two."""
+    old = master[index]
+    if old == _NO_INFORMATION:
+        if inflate_unknown:
+            if cost > _FREE_SPACE:
+                master[index] = cost
+        elif cost >= _INSCRIBED:
+            master[index] = cost
+    elif cost > old:
+        master[index] = cost
+
+
+@numba.njit(cache=True, nogil=True)
 def _propagate(
     master, size_x, size_y, min_i, min_j, max_i, max_j,
     bin_table, cost_table, n_bins, inflate_unknown, seen, exact_bins,
@@ -255,16 +271,7 @@ def _propagate(
 
                 dx = abs(x - sx)
                 dy = abs(y - sy)
-                cost = cost_table[dx, dy]
-                old = master[index]
-                if old == _NO_INFORMATION:
-                    if inflate_unknown:
-                        if cost > _FREE_SPACE:
-                            master[index] = cost
-                    elif cost >= _INSCRIBED:
-                        master[index] = cost
-                elif cost > old:
-                    master[index] = cost
+                _apply_cost(master, index, cost_table[dx, dy], inflate_unknown)
 
                 # Neighbours in the reference's order: left, up, right, down.
                 # A bin below b is one the reference has already passed.
@@ -391,19 +398,6 @@ def inflate_reference(
 
 
 _COLUMN_TILE = 32
-
-
-@numba.njit(cache=True, nogil=True)
-def _apply_cost(master, index, cost, inflate_unknown):
-    old = master[index]
-    if old == _NO_INFORMATION:
-        if inflate_unknown:
-            if cost > _FREE_SPACE:
-                master[index] = cost
-        elif cost >= _INSCRIBED:
-            master[index] = cost
-    elif cost > old:
-        master[index] = cost
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)

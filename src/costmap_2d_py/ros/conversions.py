@@ -24,6 +24,8 @@ from sensor_msgs.msg import PointCloud
 from std_msgs.msg import Header
 
 from .. import maps
+from ..host import Transform, quaternion_to_yaw
+from ..sensor_data import stamp_to_sec
 
 NumpyOccupancyGrid = numpy_msg(OccupancyGrid)
 NumpyOccupancyGridUpdate = numpy_msg(OccupancyGridUpdate)
@@ -206,17 +208,6 @@ footprint_to_polygon_stamped = polygon_stamped
 # Poses
 
 
-def quaternion_to_yaw(x, y, z, w):
-    """tf2::getYaw of a quaternion (radians), including its gimbal-lock branches."""
-    sqx, sqy, sqz, sqw = x * x, y * y, z * z, w * w
-    sarg = -2.0 * (x * z - w * y) / (sqx + sqy + sqz + sqw)
-    if sarg <= -0.99999:
-        return -2.0 * math.atan2(y, x)
-    if sarg >= 0.99999:
-        return 2.0 * math.atan2(y, x)
-    return math.atan2(2.0 * (x * y + w * z), sqw + sqx - sqy - sqz)
-
-
 def pose_stamped_to_xy_yaw(msg):
     """geometry_msgs/PoseStamped (or Pose) -> (x, y, yaw): metres, radians (tf2::getYaw)."""
     pose = getattr(msg, "pose", msg)
@@ -378,6 +369,14 @@ def point_cloud_message(light):
     msg.header = make_header(_field(header, "frame_id", ""), _field(header, "stamp", 0.0))
     msg.packed_points = points
     return msg
+
+
+def transform_from_msg(ts):
+    """geometry_msgs/TransformStamped -> host.Transform (quaternion kept)."""
+    t, q = ts.transform.translation, ts.transform.rotation
+    return Transform.from_quaternion(
+        (t.x, t.y, t.z), (q.x, q.y, q.z, q.w), stamp_to_sec(ts.header.stamp), ts.header.frame_id, ts.child_frame_id
+    )
 
 
 # --------------------------------------------------------------------------

@@ -55,7 +55,7 @@ import numpy as np
 
 from .. import footprint as footprint_mod
 from .. import host as host_mod
-from ..host import Host, matrix_to_quaternion, parent_namespace
+from ..host import Host, matrix_to_quaternion, parent_namespace, quaternion_to_yaw
 from ..layered_costmap import LayeredCostmap
 from ..params import param_bool, param_str
 from . import migration
@@ -96,25 +96,12 @@ def time_ns(seconds):
     return int(round(seconds * 1e9))
 
 
-def tf2_get_yaw(quaternion):
-    """tf2::getYaw of an (x, y, z, w) quaternion, radians (its gimbal-lock
-    branches included)."""
-    x, y, z, w = quaternion
-    sqx, sqy, sqz, sqw = x * x, y * y, z * z, w * w
-    sarg = -2 * (x * z - w * y) / (sqx + sqy + sqz + sqw)
-    if sarg <= -0.99999:
-        return -2 * math.atan2(y, x)
-    if sarg >= 0.99999:
-        return 2 * math.atan2(y, x)
-    return math.atan2(2 * (x * y + w * z), sqw + sqx - sqy - sqz)
-
-
 def pose_from_transform(transform):
     """(x, y, yaw) of the robot pose the reference derives from a
     global <- base transform: the identity pose pushed through tf2's
     doTransform, i.e. the translation, and the yaw of the quaternion that
     Matrix3x3::getRotation rebuilds from the rotation matrix."""
-    yaw = tf2_get_yaw(matrix_to_quaternion(transform.rotation))
+    yaw = quaternion_to_yaw(*matrix_to_quaternion(transform.rotation))
     return float(transform.translation[0]), float(transform.translation[1]), yaw
 
 

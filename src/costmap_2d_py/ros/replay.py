@@ -23,7 +23,7 @@ import numpy as np
 import yaml
 
 from .. import host as host_mod
-from ..host import InMemoryHost, ParamStore, Transform
+from ..host import InMemoryHost, ParamStore
 
 TF_TOPICS = ("/tf", "/tf_static")
 NS_PER_S = 10 ** 9
@@ -72,16 +72,9 @@ class Tf2Transforms:
             raise host_mod.ExtrapolationException(str(exc))
         except tf2.TransformException as exc:
             raise host_mod.TransformException(str(exc))
+        from .conversions import transform_from_msg
+
         return transform_from_msg(ts)
-
-
-def transform_from_msg(ts):
-    """geometry_msgs/TransformStamped -> host.Transform (quaternion kept)."""
-    t, q = ts.transform.translation, ts.transform.rotation
-    stamp = ts.header.stamp.secs + ts.header.stamp.nsecs * 1e-9
-    return Transform.from_quaternion(
-        (t.x, t.y, t.z), (q.x, q.y, q.z, q.w), stamp, ts.header.frame_id, ts.child_frame_id
-    )
 
 
 class ReplayHost(InMemoryHost):

@@ -38,7 +38,9 @@ from roslib.message import get_message_class
 from rospy.numpy_msg import numpy_msg
 
 from .. import host as host_mod
-from ..host import Host, Transform, join_name
+from ..host import Host, join_name
+from ..sensor_data import stamp_to_sec
+from . import conversions
 
 _MISSING = host_mod._MISSING
 
@@ -71,19 +73,6 @@ def message_class(type_name, numpy=None):
     if numpy is None:
         numpy = type_name in NUMPY_TYPES
     return numpy_msg(cls) if numpy else cls
-
-
-def stamp_to_sec(stamp):
-    """A genpy Time -> seconds, as ros::Time::toSec computes it."""
-    return float(stamp.secs) + 1e-9 * float(stamp.nsecs)
-
-
-def transform_from_msg(ts):
-    """geometry_msgs/TransformStamped -> host.Transform (quaternion kept)."""
-    t, q = ts.transform.translation, ts.transform.rotation
-    return Transform.from_quaternion(
-        (t.x, t.y, t.z), (q.x, q.y, q.z, q.w), stamp_to_sec(ts.header.stamp), ts.header.frame_id, ts.child_frame_id
-    )
 
 
 class _Shared:
@@ -169,8 +158,6 @@ class _PeerListener(rospy.SubscribeListener):
 def light_to_message(type_name, light):
     """A light message (attribute layout of the message, numpy arrays, float
     stamps: what the core and the publisher build) -> the genpy message."""
-    from . import conversions
-
     if type_name == "geometry_msgs/PolygonStamped":
         points = [(p.x, p.y, getattr(p, "z", 0.0)) for p in light.polygon.points]
         return conversions.polygon_stamped(points, light.header.frame_id, light.header.stamp)
@@ -334,7 +321,7 @@ class RosHost(Host):
             raise host_mod.LookupException(str(exc)) from None
         except tf2_ros.TransformException as exc:
             raise host_mod.TransformException(str(exc)) from None
-        return transform_from_msg(ts)
+        return conversions.transform_from_msg(ts)
 
     def can_transform(self, target_frame, source_frame, stamp, timeout=0.0):
         when = self._to_rostime(stamp)
