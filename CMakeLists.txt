@@ -14,7 +14,12 @@ find_package(catkin REQUIRED COMPONENTS
 # install Python path, merged with the generated msg/ and cfg/ modules.
 catkin_python_setup()
 
-add_message_files(FILES VoxelGrid.msg)
+add_message_files(FILES
+  Costmap.msg
+  CostmapMetaData.msg
+  CostmapUpdate.msg
+  VoxelGrid.msg
+)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 
 generate_dynamic_reconfigure_options(
