@@ -38,6 +38,11 @@ nothing else depends on the order).
 Threads are optional. With `update_loop=True` (the default on a live host,
 i.e. one with `live = True`, such as RosHost) a thread runs update_map()
 and publish_step() at update_frequency, as the reference's mapUpdateLoop.
+That is the only thread: costmap_2d 1.17.3 makes a 10 Hz movement-check
+timer but never starts it, so no movement check runs here either
+(movement_check() is there to call by hand). Between cycles the loop waits
+on the host's clock (RosHost: rospy's time condition, woken by /clock),
+not by polling it.
 Without it (InMemoryHost, ReplayHost) nothing runs by itself: the caller
 steps `update_map()` and `publish_step()` in its own clock, which is how the
 offline replay reproduces the node cycle for cycle.
@@ -63,7 +68,6 @@ from .reconfigure import COSTMAP_2D_FIELDS, ParamReconfigure, layer_config_name
 
 _NS_PER_S = 1000000000
 _TRANSFORM_WAIT_WARN_PERIOD_S = 5.0
-_MOVEMENT_CHECK_PERIOD_S = 0.1
 
 _shared_loader = None
 _shared_loader_lock = threading.Lock()
@@ -117,14 +121,19 @@ def _as_float32_value(value):
 class _Rate:
     """ros::Rate on a host clock: keeps a cycle start, sleeps to the next
     multiple of the period, and remembers how long the last cycle took
-    (all in integer nanoseconds)."""
+    (all in integer nanoseconds).
+
+    wait_until_ns(deadline_ns, since_ns, stop_event), when the host has it
+    (RosHost), blocks until the clock reaches the deadline, goes back before
+    since_ns, or the event is set; without it the clock is polled."""
 
     _POLL_S = 0.005
 
-    def __init__(self, frequency, now_ns, stop_event):
+    def __init__(self, frequency, now_ns, stop_event, wait_until_ns=None):
         self.cycle_ns = duration_ns(1.0 / frequency)
         self._now_ns = now_ns
         self._stop = stop_event
+        self._wait_until_ns = wait_until_ns
         self.start_ns = now_ns()
         self.actual_cycle_ns = 0
 
@@ -140,6 +149,9 @@ class _Rate:
             if actual_end > expected_end + self.cycle_ns:
                 self.start_ns = actual_end
             return False
+        if self._wait_until_ns is not None:
+            self._wait_until_ns(expected_end, actual_end, self._stop)
+            return True
         # Poll the host clock (it may be simulated time that moves in jumps),
         # waking at once when the loop is asked to stop.
         while not self._stop.is_set():
@@ -164,8 +176,8 @@ class Costmap2DROS:
     wait_for_transform: block in the constructor until the robot pose can be
         looked up, as the reference does; False for replay / offline use
         (on an offline host whose transform never comes, True waits forever).
-    update_loop: run the map update loop (and the movement check) in
-        threads; default: True on a live host (`host.live`), else False.
+    update_loop: run the map update loop in a thread; default: True on a
+        live host (`host.live`), else False.
     plugin_loader: a plugin_loader.ClassLoader (default: one per process).
     """
 
@@ -198,8 +210,6 @@ class Costmap2DROS:
         self._configuration_lock = threading.RLock()
         self._update_thread = None
         self._update_stop = threading.Event()
-        self._movement_thread = None
-        self._movement_stop = threading.Event()
         self._layer_servers = []
         self._reconfigure_server = None
 
@@ -241,10 +251,6 @@ class Costmap2DROS:
         self.initialized = True
         self.stopped = False
         self.robot_stopped = False
-        if self._use_threads:
-            self._movement_thread = threading.Thread(target=self._movement_loop, name="%s_movement" % name,
-                                                     daemon=True)
-            self._movement_thread.start()
 
         server_factory = getattr(private, "reconfigure_server", None)
         if server_factory is not None:
@@ -507,7 +513,7 @@ class Costmap2DROS:
     def _map_update_loop(self, frequency, stop):
         if frequency == 0.0:
             return  # the user does not want the loop to run
-        rate = _Rate(frequency, self._now_ns, stop)
+        rate = _Rate(frequency, self._now_ns, stop, getattr(self.host, "wait_until_ns", None))
         desired_ns = duration_ns(1 / frequency)
         while self._host_ok() and not stop.is_set():
             start = time.perf_counter()
@@ -526,7 +532,8 @@ class Costmap2DROS:
                                "%.4f seconds" % (frequency, rate.actual_cycle_ns / 1e9))
 
     def movement_check(self):
-        """The reference's 10 Hz movementCB: looks the pose up (its failure is
+        """The reference's movementCB (its 10 Hz timer is never started, so
+        nothing calls this on its own): looks the pose up (its failure is
         logged) and keeps robot_stopped (always True once a pose was seen, as
         the reference compares the new pose with itself)."""
         if self.get_robot_pose() is None:
@@ -535,18 +542,6 @@ class Costmap2DROS:
             self.robot_stopped = False
         else:
             self.robot_stopped = True
-
-    def _movement_loop(self):
-        rate = _Rate(1.0 / _MOVEMENT_CHECK_PERIOD_S, self._now_ns, self._movement_stop)
-        while self._host_ok() and not self._movement_stop.is_set():
-            rate.sleep()
-            if self._movement_stop.is_set():
-                break
-            try:
-                self.movement_check()
-            except Exception as exc:
-                self.host.error_throttle(1.0, "%s: movement check failed: %s" % (self.name, exc),
-                                         key="movement_error")
 
     # -- life cycle ------------------------------------------------------------------
     def _wait_initialized(self):
@@ -591,10 +586,6 @@ class Costmap2DROS:
     def shutdown(self):
         """Stop the threads and the servers and drop the topics (the
         reference's destructor)."""
-        self._movement_stop.set()
-        if self._movement_thread is not None and self._movement_thread is not threading.current_thread():
-            self._movement_thread.join()
-        self._movement_thread = None
         with self._configuration_lock:
             self._stop_update_loop()
         for server in [self._reconfigure_server] + self._layer_servers:

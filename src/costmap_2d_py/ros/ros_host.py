@@ -62,6 +62,10 @@ _LOG_FUNCTIONS = {
 
 # How many recent now() values remember their exact rospy.Time (see _to_rostime).
 _RECENT_STAMPS = 64
+# wait_until_ns: how often a wait looks at its stop event under simulated
+# time (a /clock message wakes it anyway), and the longest wall-time wait.
+_STOP_CHECK_S = 0.05
+_WAIT_SLICE_S = 0.5
 
 
 def message_class(type_name, numpy=None):
@@ -346,6 +350,28 @@ class RosHost(Host):
     def now_ns(self):
         """ROS time in integer nanoseconds, exact (no float round trip)."""
         return rospy.Time.now().to_nsec()
+
+    def wait_until_ns(self, deadline_ns, since_ns, stop):
+        """Block until ROS time reaches `deadline_ns`, goes back before
+        `since_ns` (a bag played again), `stop` (a threading.Event) is set,
+        or the node shuts down. Under simulated time this waits on rospy's
+        time condition, which every /clock message wakes: no polling."""
+        if rospy.rostime.is_wallclock():
+            while not stop.is_set() and not rospy.is_shutdown():
+                now = rospy.Time.now().to_nsec()
+                if now >= deadline_ns or now < since_ns:
+                    return
+                stop.wait(min((deadline_ns - now) / 1e9, _WAIT_SLICE_S))
+            return
+        cond = rospy.rostime.get_rostime_cond()
+        while not stop.is_set() and not rospy.is_shutdown():
+            with cond:
+                # read under the condition's lock: a /clock that lands after
+                # the read cannot notify before the wait
+                now = rospy.rostime.get_rostime().to_nsec()
+                if now >= deadline_ns or now < since_ns:
+                    return
+                cond.wait(_STOP_CHECK_S)
 
     def sleep(self, seconds):
         """Sleep in ROS time; returns early (quietly) at shutdown or when
