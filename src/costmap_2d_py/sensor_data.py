@@ -15,6 +15,8 @@ caller logs it and drops the message.
 import itertools
 import math
 import operator
+import struct
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -356,3 +358,139 @@ def _check_channels(cloud, n_points):
             raise SensorDataError("channels[%d].values" % index, "%d value%s" % (count, "" if count == 1 else "s"),
                                   "channel %r has fewer values than the %d points"
                                   % (str(getattr(channel, "name", "")), n_points))
+
+
+# --------------------------------------------------------------------------
+# The wire: serialized ROS 1 messages -> light messages
+#
+# The live node subscribes to sensor topics as raw bytes and decodes them
+# here, at a constant Python cost per message: the header and the scalar
+# fields with struct, every array as a read-only numpy view of the bytes (no
+# genpy object, no Python float per reading). The light messages have the
+# attributes of the genpy ones that the functions above read; the stamp is a
+# WireTime (secs, nsecs), arrays are numpy.
+
+_U32 = struct.Struct("<I")
+_HEADER = struct.Struct("<III")
+_SCAN_SCALARS = struct.Struct("<7f")
+_CLOUD2_SIZE = struct.Struct("<II")
+_FIELD_TAIL = struct.Struct("<IBI")
+_CLOUD2_STEPS = struct.Struct("<?II")
+
+
+class WireTime:
+    """A header stamp read from the wire: integer secs and nsecs (genpy.Time's fields)."""
+
+    __slots__ = ("secs", "nsecs")
+
+    def __init__(self, secs, nsecs):
+        self.secs = secs
+        self.nsecs = nsecs
+
+    def to_nsec(self):
+        return self.secs * 1000000000 + self.nsecs
+
+    def to_sec(self):
+        return float(self.secs) + 1e-9 * float(self.nsecs)
+
+    def __repr__(self):
+        return "WireTime(%d, %d)" % (self.secs, self.nsecs)
+
+
+class _Wire:
+    """A cursor over one serialized message; every read checks the length."""
+
+    __slots__ = ("buf", "offset", "what")
+
+    def __init__(self, buf, what):
+        self.buf = buf
+        self.offset = 0
+        self.what = what
+
+    def _need(self, size, field):
+        if self.offset + size > len(self.buf):
+            raise SensorDataError(field, "%d bytes" % len(self.buf),
+                                  "the serialized %s ends inside this field (needs %d bytes at offset %d)"
+                                  % (self.what, size, self.offset))
+
+    def unpack(self, layout, field):
+        self._need(layout.size, field)
+        values = layout.unpack_from(self.buf, self.offset)
+        self.offset += layout.size
+        return values
+
+    def count(self, field):
+        return self.unpack(_U32, field)[0]
+
+    def string(self, field):
+        size = self.count(field)
+        self._need(size, field)
+        text = bytes(self.buf[self.offset:self.offset + size]).decode("utf-8", "replace")
+        self.offset += size
+        return text
+
+    def array(self, dtype, field, per_item=1):
+        """A length-prefixed array of `per_item` * length values of `dtype`, as a view."""
+        n = self.count(field)
+        dtype = np.dtype(dtype)
+        size = n * per_item * dtype.itemsize
+        self._need(size, field)
+        values = np.frombuffer(self.buf, dtype=dtype, count=n * per_item, offset=self.offset)
+        self.offset += size
+        return values
+
+    def header(self):
+        seq, secs, nsecs = self.unpack(_HEADER, "header")
+        return SimpleNamespace(seq=seq, stamp=WireTime(secs, nsecs), frame_id=self.string("header.frame_id"))
+
+
+def laser_scan_from_bytes(buf):
+    """A serialized sensor_msgs/LaserScan -> a light LaserScan (ranges and
+    intensities: read-only float32 views of `buf`)."""
+    wire = _Wire(buf, "LaserScan")
+    header = wire.header()
+    (angle_min, angle_max, angle_increment, time_increment, scan_time, range_min,
+     range_max) = wire.unpack(_SCAN_SCALARS, "angle_min")
+    ranges = wire.array("<f4", "ranges")
+    intensities = wire.array("<f4", "intensities")
+    return SimpleNamespace(header=header, angle_min=angle_min, angle_max=angle_max, angle_increment=angle_increment,
+                           time_increment=time_increment, scan_time=scan_time, range_min=range_min,
+                           range_max=range_max, ranges=ranges, intensities=intensities)
+
+
+def point_cloud2_from_bytes(buf):
+    """A serialized sensor_msgs/PointCloud2 -> a light PointCloud2 (data: a
+    read-only uint8 view of `buf`)."""
+    wire = _Wire(buf, "PointCloud2")
+    header = wire.header()
+    height, width = wire.unpack(_CLOUD2_SIZE, "height")
+    fields = []
+    for index in range(wire.count("fields")):
+        name = wire.string("fields[%d].name" % index)
+        offset, datatype, count = wire.unpack(_FIELD_TAIL, "fields[%d]" % index)
+        fields.append(SimpleNamespace(name=name, offset=offset, datatype=datatype, count=count))
+    is_bigendian, point_step, row_step = wire.unpack(_CLOUD2_STEPS, "is_bigendian")
+    data = wire.array(np.uint8, "data")
+    return SimpleNamespace(header=header, height=height, width=width, fields=fields, is_bigendian=is_bigendian,
+                           point_step=point_step, row_step=row_step, data=data)
+
+
+def point_cloud_from_bytes(buf):
+    """A serialized sensor_msgs/PointCloud -> a light PointCloud (points: a
+    read-only (N, 3) float32 view of `buf`; channels with float32 values)."""
+    wire = _Wire(buf, "PointCloud")
+    header = wire.header()
+    points = wire.array("<f4", "points", per_item=3).reshape(-1, 3)
+    channels = []
+    for index in range(wire.count("channels")):
+        name = wire.string("channels[%d].name" % index)
+        channels.append(SimpleNamespace(name=name, values=wire.array("<f4", "channels[%d].values" % index)))
+    return SimpleNamespace(header=header, points=points, channels=channels)
+
+
+# type name -> decoder of its serialized form (what the live host subscribes raw)
+WIRE_DECODERS = {
+    "sensor_msgs/LaserScan": laser_scan_from_bytes,
+    "sensor_msgs/PointCloud2": point_cloud2_from_bytes,
+    "sensor_msgs/PointCloud": point_cloud_from_bytes,
+}

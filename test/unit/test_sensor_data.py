@@ -269,3 +269,90 @@ def test_stamps():
     assert sensor_data.stamp_to_nsec(NS(secs=12, nsecs=345)) == 12000000345
     assert sensor_data.stamp_to_sec(NS(secs=12, nsecs=500000000)) == 12.5
     assert sensor_data.nsec_to_sec(1000100000000) == 1000.0 + 1e-9 * 100000000.0
+
+
+# --------------------------------------------------------------------------
+# The wire: serialized messages decoded from their bytes
+
+
+def _wire_string(text):
+    data = text.encode("utf-8")
+    return struct.pack("<I", len(data)) + data
+
+
+def _wire_header(seq, secs, nsecs, frame):
+    return struct.pack("<III", seq, secs, nsecs) + _wire_string(frame)
+
+
+def test_laser_scan_from_bytes_reads_every_field():
+    ranges = [1.0, 2.5, math.nan, math.inf, 0.01]
+    raw = (_wire_header(7, 1000, 500, "base_laser")
+           + struct.pack("<7f", -1.0, 1.0, 0.5, 0.001, 0.1, 0.05, 6.0)
+           + struct.pack("<I5f", 5, *ranges) + struct.pack("<I2f", 2, 3.0, 4.0))
+    scan = sensor_data.laser_scan_from_bytes(raw)
+    assert (scan.header.seq, scan.header.stamp.secs, scan.header.stamp.nsecs) == (7, 1000, 500)
+    assert scan.header.frame_id == "base_laser"
+    assert sensor_data.stamp_to_nsec(scan.header.stamp) == 1000 * 10 ** 9 + 500
+    assert (scan.angle_min, scan.angle_max, scan.angle_increment) == (-1.0, 1.0, 0.5)
+    assert scan.time_increment == float(np.float32(0.001)) and scan.range_max == 6.0
+    np.testing.assert_array_equal(scan.ranges, np.array(ranges, dtype=np.float32))
+    np.testing.assert_array_equal(scan.intensities, [3.0, 4.0])
+    # the projection is the same as from the attribute form of the message
+    attrs = make_scan(ranges, angle_min=-1.0, angle_increment=0.5, range_min=0.05, range_max=6.0)
+    np.testing.assert_array_equal(sensor_data.laser_scan_to_points(scan), sensor_data.laser_scan_to_points(attrs))
+
+
+def test_laser_scan_from_bytes_matches_genpy_serialization():
+    genpy = pytest.importorskip("genpy")
+    from io import BytesIO
+
+    from sensor_msgs.msg import LaserScan
+
+    msg = LaserScan()
+    msg.header.stamp = genpy.Time(1234, 5678)
+    msg.header.frame_id = "laser"
+    msg.angle_min, msg.angle_max, msg.angle_increment = -2.0, 2.0, 0.25
+    msg.range_min, msg.range_max = 0.1, 5.0
+    msg.ranges = [float(i) for i in range(17)]
+    buff = BytesIO()
+    msg.serialize(buff)
+    scan = sensor_data.laser_scan_from_bytes(buff.getvalue())
+    assert scan.header.frame_id == "laser" and scan.header.stamp.nsecs == 5678
+    assert scan.ranges.tolist() == list(msg.ranges) and scan.intensities.size == 0
+
+
+def test_point_cloud2_from_bytes_reads_fields_and_data():
+    points = np.array([[1, 2, 3], [4, 5, 6]], dtype="<f4")
+    rows = np.zeros((2, 4), dtype="<f4")
+    rows[:, :3] = points
+    fields = b"".join(_wire_string(name) + struct.pack("<IBI", offset, 7, 1)
+                      for name, offset in (("x", 0), ("y", 4), ("z", 8)))
+    raw = (_wire_header(1, 5, 6, "camera") + struct.pack("<II", 1, 2) + struct.pack("<I", 3) + fields
+           + struct.pack("<?II", False, 16, 32) + struct.pack("<I", 32) + rows.tobytes() + b"\x01")
+    cloud = sensor_data.point_cloud2_from_bytes(raw)
+    assert (cloud.height, cloud.width, cloud.point_step, cloud.row_step, cloud.is_bigendian) == (1, 2, 16, 32, False)
+    assert [(f.name, f.offset, f.datatype, f.count) for f in cloud.fields] == [("x", 0, 7, 1), ("y", 4, 7, 1),
+                                                                             ("z", 8, 7, 1)]
+    np.testing.assert_array_equal(sensor_data.point_cloud2_to_points(cloud), points)
+
+
+def test_point_cloud_from_bytes_reads_points_and_channels():
+    raw = (_wire_header(0, 1, 2, "laser") + struct.pack("<I6f", 2, 1, 2, 3, 4, 5, 6)
+           + struct.pack("<I", 1) + _wire_string("intensity") + struct.pack("<I1f", 1, 9.0))
+    cloud = sensor_data.point_cloud_from_bytes(raw)
+    np.testing.assert_array_equal(cloud.points, [[1, 2, 3], [4, 5, 6]])
+    assert cloud.channels[0].name == "intensity" and cloud.channels[0].values.tolist() == [9.0]
+    # the channel is shorter than the points: refused as from the attribute form
+    with pytest.raises(SensorDataError) as info:
+        sensor_data.point_cloud_to_points(cloud)
+    assert info.value.field == "channels[0].values"
+
+
+@pytest.mark.parametrize("cut", [3, 14, 40, 60])
+def test_truncated_wire_messages_are_errors_naming_the_field(cut):
+    raw = (_wire_header(7, 1000, 500, "base_laser") + struct.pack("<7f", -1.0, 1.0, 0.5, 0.0, 0.1, 0.05, 6.0)
+           + struct.pack("<I5f", 5, 1, 2, 3, 4, 5) + struct.pack("<I", 0))
+    with pytest.raises(SensorDataError) as info:
+        sensor_data.laser_scan_from_bytes(raw[:len(raw) - cut])
+    assert info.value.value == "%d bytes" % (len(raw) - cut)
+    assert info.value.field in ("ranges", "intensities", "angle_min", "header.frame_id")

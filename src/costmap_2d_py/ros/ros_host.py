@@ -15,6 +15,13 @@ Two choices worth knowing:
 * Big messages are (de)serialised with rospy.numpy_msg (NUMPY_TYPES): their
   primitive arrays are numpy arrays, read-only when they come in. genpy's
   default int8[] path takes seconds on a 16 M-cell grid.
+* Sensor messages (sensor_data.WIRE_DECODERS: LaserScan, PointCloud2,
+  PointCloud) are subscribed as raw bytes (rospy.AnyMsg) and decoded by
+  sensor_data from the bytes into light messages whose arrays are numpy
+  views: no genpy object, no Python float per reading. Only connections
+  whose header names the subscribed type and its md5sum are decoded. As
+  below, another subscriber of such a topic in the same process gets
+  AnyMsg objects.
 * A topic that this process both advertises and subscribes with *different*
   types (Costmap2DROS's "footprint": Polygon in, PolygonStamped out, as in
   costmap_2d) would make rospy's own subscriber connect to its own publisher,
@@ -39,7 +46,7 @@ from rospy.numpy_msg import numpy_msg
 
 from .. import host as host_mod
 from ..host import Host, join_name
-from ..sensor_data import stamp_to_sec
+from ..sensor_data import WIRE_DECODERS, SensorDataError, stamp_to_sec
 from . import conversions
 
 _MISSING = host_mod._MISSING
@@ -59,6 +66,8 @@ _LOG_FUNCTIONS = {
     "error": rospy.logerr,
     "fatal": rospy.logfatal,
 }
+
+_BAD_WIRE_LOG_PERIOD_S = 5.0
 
 # How many recent now() values remember their exact rospy.Time (see _to_rostime).
 _RECENT_STAMPS = 64
@@ -100,8 +109,10 @@ class _RosSubscription:
     """A subscription handle (unregister()); may swap its rospy.Subscriber
     for a type-filtering one when a clashing publisher appears."""
 
-    def __init__(self, shared, topic, type_name, callback, queue_size):
+    def __init__(self, shared, topic, type_name, callback, queue_size, host=None):
         self._shared = shared
+        self._host = host
+        self._decode = WIRE_DECODERS.get(type_name)
         self.topic = topic
         self.type_name = type_name
         self.callback = callback
@@ -113,13 +124,35 @@ class _RosSubscription:
 
     def open(self, filtered):
         old = self._sub
-        self.filtered = filtered
-        if filtered:
+        self.filtered = filtered or self._decode is not None  # a raw subscription filters by type itself
+        if self._decode is not None:
+            self._sub = rospy.Subscriber(self.topic, rospy.AnyMsg, self._deliver_wire, queue_size=self.queue_size)
+        elif filtered:
             self._sub = rospy.Subscriber(self.topic, rospy.AnyMsg, self._deliver_any, queue_size=self.queue_size)
         else:
             self._sub = rospy.Subscriber(self.topic, self.msg_class, self.callback, queue_size=self.queue_size)
         if old is not None:
             old.unregister()
+
+    def _deliver_wire(self, raw):
+        if self._closed:
+            return
+        header = getattr(raw, "_connection_header", None) or {}
+        if header.get("type") != self.type_name or header.get("md5sum") not in (self.msg_class._md5sum, "*"):
+            self._bad_wire("the connection carries %s (md5sum %s), not %s"
+                           % (header.get("type"), header.get("md5sum"), self.type_name), "type")
+            return
+        try:
+            msg = self._decode(raw._buff)
+        except SensorDataError as error:
+            self._bad_wire("%s = %s: %s" % (error.field, error.value, error.reason), error.field)
+            return
+        self.callback(msg)
+
+    def _bad_wire(self, problem, key):
+        if self._host is not None:
+            self._host.warn_throttle(_BAD_WIRE_LOG_PERIOD_S, "dropping a message on %s: %s" % (self.topic, problem),
+                                     key=("wire", self.topic, key))
 
     def _deliver_any(self, raw):
         if self._closed:
@@ -260,7 +293,7 @@ class RosHost(Host):
     # -- topics ------------------------------------------------------------------
     def subscribe(self, topic, type_name, callback, queue_size=50):
         resolved = self.resolve(topic)
-        sub = _RosSubscription(self._shared, resolved, type_name, callback, queue_size)
+        sub = _RosSubscription(self._shared, resolved, type_name, callback, queue_size, self)
         with self._shared.lock:
             other = self._shared.advertised.get(resolved)
             self._shared.subscriptions.setdefault(resolved, []).append(sub)
