@@ -1,9 +1,13 @@
 #!/usr/bin/env python3
 """Run every benchmark suite and print their rows as one table (what `make bench` runs).
 
-    /usr/bin/python3 bench/run_all.py [--quick] [--only kernels,cycles,node]
+    /usr/bin/python3 bench/run_all.py [--quick] [--only live,kernels,cycles,node] [--shared DIR]
 
-Each suite (bench_kernels.py, bench_cycles.py, bench_node.py) runs in its
+The live rows come first: bench_live.py plays every shared conformance
+case (../shared/conformance/cases, or --shared DIR) through the live node
+and puts its CPU per tick, start-up CPU and peak RSS beside the C++ node's
+(the golden timing.json); the in-process rows after them are the breakdown.
+Each suite (bench_live.py, bench_kernels.py, bench_cycles.py, bench_node.py) runs in its
 own process, so that one's memory and threads do not weigh on the next;
 its progress goes to build/bench/<suite>.log and its rows come back as
 JSON. The table is printed and written to build/bench/results.md (rows also
@@ -24,6 +28,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import common  # noqa: E402
 
 SUITES = (
+    ("live", "bench_live.py", [], ["--runs", "1"]),
     ("kernels", "bench_kernels.py", [], ["--repeats", "3"]),
     ("cycles", "bench_cycles.py", [], ["--repeats", "2"]),
     ("node", "bench_node.py", [], ["--warm-runs", "2"]),
@@ -50,7 +55,8 @@ def machine_line():
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer repetitions (a smoke run)")
-    parser.add_argument("--only", default="kernels,cycles,node")
+    parser.add_argument("--only", default="live,kernels,cycles,node")
+    parser.add_argument("--shared", default=None, help="the shared folder with conformance/ (default ../shared)")
     args = parser.parse_args(argv)
     only = set(args.only.split(","))
     out_dir = os.path.join(common.REPO, "build", "bench")
@@ -69,6 +75,8 @@ def main(argv=None):
         if os.path.exists(json_path):
             os.remove(json_path)
         cmd = [sys.executable, os.path.join(common.BENCH_DIR, script), "--json", json_path] + extra
+        if name == "live" and args.shared:
+            cmd += ["--shared", args.shared]
         if args.quick:
             cmd += quick
         common.progress("%s (log: %s)" % (script, os.path.relpath(log_path, common.REPO)))
