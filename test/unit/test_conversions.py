@@ -282,3 +282,17 @@ def test_point_cloud_light_message_serializes_like_genpy():
     back.deserialize(packed.getvalue())
     assert [(p.x, p.y, p.z) for p in back.points] == [tuple(p) for p in points.tolist()]
     assert back.header.frame_id == "odom" and back.channels == []
+
+
+def test_polygon_stamped_bytes_are_genpy_serialization():
+    import io
+
+    from costmap_2d_py.ros import conversions
+
+    points = [(0.25, 0.2), (-0.25, 0.2), (-0.25, -0.2), (0.1234567, -7.5)]
+    msg = conversions.polygon_stamped(points, "odom", 1000.2)
+    msg.header.seq = 41
+    buff = io.BytesIO()
+    msg.serialize(buff)
+    assert conversions.polygon_stamped_bytes(41, points, "odom", 1000.2) == buff.getvalue()
+    assert conversions.polygon_stamped_bytes(1, [], "", 0.0) == b"\x01\0\0\0" + b"\0" * 16

@@ -203,6 +203,19 @@ def polygon_stamped(points, frame_id="", stamp=0.0):
 
 footprint_to_polygon_stamped = polygon_stamped
 
+_HEADER_FIXED = struct.Struct("<III")
+_U32 = struct.Struct("<I")
+
+
+def polygon_stamped_bytes(seq, points, frame_id="", stamp=0.0):
+    """polygon_stamped(points, frame_id, stamp) serialized, header.seq = `seq`:
+    the same bytes as genpy's, packed at once (no Point32 object per vertex)."""
+    time = to_time(stamp)
+    frame = frame_id.encode("utf-8")
+    vertices = np.ascontiguousarray(_points_array(points) if len(points) else np.zeros((0, 3)), dtype="<f4")
+    return b"".join((_HEADER_FIXED.pack(seq, time.secs, time.nsecs), _U32.pack(len(frame)), frame,
+                     _U32.pack(vertices.shape[0]), vertices.tobytes()))
+
 
 # --------------------------------------------------------------------------
 # Poses

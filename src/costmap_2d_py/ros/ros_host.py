@@ -228,6 +228,17 @@ class _RosPublication:
         return msg
 
     def publish(self, msg):
+        if not self.latch and self._pub.get_num_connections() == 0:
+            return  # nobody listens (rospy would drop it too): build nothing
+        if self.type_name == "geometry_msgs/PolygonStamped" and not isinstance(msg, genpy.Message):
+            # the footprint, every cycle: its bytes packed at once; rospy
+            # numbers the message impl.seq + 1 as it would a genpy one
+            raw = rospy.AnyMsg()
+            points = [(p.x, p.y, getattr(p, "z", 0.0)) for p in msg.polygon.points]
+            raw._buff = conversions.polygon_stamped_bytes(self._pub.impl.seq + 1, points, msg.header.frame_id,
+                                                          msg.header.stamp)
+            self._pub.publish(raw)
+            return
         self._pub.publish(self.to_message(msg))
 
     def add_subscriber_callback(self, on_subscribe):
