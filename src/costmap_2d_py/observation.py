@@ -180,7 +180,8 @@ class ObservationBuffer:
             origin_tf = self._lookup(self.global_frame, origin_frame, stamp_sec)
             # the sensor origin (0, 0, 0) in the global frame is the translation itself
             origin = np.array(origin_tf.translation, dtype=np.float64)
-            cloud_tf = self._lookup(self.global_frame, frame_id, stamp_sec)
+            # the same lookup twice gives the same transform: ask tf once
+            cloud_tf = origin_tf if origin_frame == frame_id else self._lookup(self.global_frame, frame_id, stamp_sec)
         except TransformException as ex:
             self.host.error("TF Exception that should never happen for sensor frame: %s, cloud frame: %s, %s"
                             % (self.sensor_frame, frame_id, ex))

@@ -22,6 +22,11 @@ Two choices worth knowing:
   whose header names the subscribed type and its md5sum are decoded. As
   below, another subscriber of such a topic in the same process gets
   AnyMsg objects.
+* Transforms: the tf2_ros Buffer is fed by WireTransformListener, which
+  does tf2_ros.TransformListener's job (authority = the publisher's
+  callerid, the buffer cleared when time jumps back) from the bytes of each
+  TFMessage: per transform one struct read into a reused TransformStamped
+  and tf2's C set_transform, no genpy deserialization.
 * A topic that this process both advertises and subscribes with *different*
   types (Costmap2DROS's "footprint": Polygon in, PolygonStamped out, as in
   costmap_2d) would make rospy's own subscriber connect to its own publisher,
@@ -35,6 +40,7 @@ Two choices worth knowing:
   receives AnyMsg objects too (other processes are not affected).
 """
 
+import struct
 import threading
 
 import genpy
@@ -42,6 +48,7 @@ import rosgraph
 import rospy
 import tf2_ros
 from roslib.message import get_message_class
+from geometry_msgs.msg import TransformStamped
 from rospy.numpy_msg import numpy_msg
 
 from .. import host as host_mod
@@ -180,6 +187,102 @@ class _RosSubscription:
         if self._sub is not None:
             self._sub.unregister()
             self._sub = None
+
+
+_U32 = struct.Struct("<I")
+_TF_HEADER = struct.Struct("<III")
+_TF_POSE = struct.Struct("<7d")
+_TF_MESSAGE_TYPE = "tf2_msgs/TFMessage"
+
+
+def set_transforms_from_bytes(set_transform, buf, authority, scratch):
+    """Feed every transform of a serialized tf2_msgs/TFMessage to
+    `set_transform(transform_stamped, authority)` (a tf2 buffer's
+    set_transform or set_transform_static, which copy it at once), reusing
+    the TransformStamped `scratch`. Returns the number of transforms;
+    struct.error / UnicodeDecodeError / IndexError on a malformed message."""
+    header = scratch.header
+    stamp = header.stamp
+    translation = scratch.transform.translation
+    rotation = scratch.transform.rotation
+    (count,) = _U32.unpack_from(buf, 0)
+    offset = 4
+    for _ in range(count):
+        header.seq, stamp.secs, stamp.nsecs = _TF_HEADER.unpack_from(buf, offset)
+        (size,) = _U32.unpack_from(buf, offset + 12)
+        offset += 16
+        end = offset + size
+        if end > len(buf):
+            raise IndexError("frame_id runs past the end of the message")
+        header.frame_id = buf[offset:end].decode("utf-8")
+        (size,) = _U32.unpack_from(buf, end)
+        offset = end + 4
+        end = offset + size
+        if end > len(buf):
+            raise IndexError("child_frame_id runs past the end of the message")
+        scratch.child_frame_id = buf[offset:end].decode("utf-8")
+        (translation.x, translation.y, translation.z,
+         rotation.x, rotation.y, rotation.z, rotation.w) = _TF_POSE.unpack_from(buf, end)
+        offset = end + _TF_POSE.size
+        set_transform(scratch, authority)
+    return count
+
+
+class WireTransformListener:
+    """tf2_ros.TransformListener from the bytes: /tf and /tf_static
+    subscribed raw, each TFMessage fed to `buffer` by set_transforms_from_bytes."""
+
+    def __init__(self, buffer, host=None):
+        self.buffer = buffer
+        self._host = host
+        self.last_update = rospy.Time.now()
+        self.last_update_lock = threading.Lock()
+        # one scratch message per topic: each topic's messages arrive on its own threads, one at a time per
+        # connection, so a lock per topic keeps two publishers' connections from sharing it at once
+        self._scratch = {False: (threading.Lock(), TransformStamped()), True: (threading.Lock(), TransformStamped())}
+        self.tf_sub = rospy.Subscriber("/tf", rospy.AnyMsg, self._on_tf, queue_size=None)
+        self.tf_static_sub = rospy.Subscriber("/tf_static", rospy.AnyMsg, self._on_tf_static, queue_size=None)
+
+    def unregister(self):
+        self.tf_sub.unregister()
+        self.tf_static_sub.unregister()
+
+    def check_for_reset(self):
+        """As tf2_ros: a jump back in time clears the buffer (with its warning)."""
+        with self.last_update_lock:
+            now = rospy.Time.now()
+            if now < self.last_update:
+                rospy.logwarn("Detected jump back in time of %fs. Clearing TF buffer." % (self.last_update - now).to_sec())
+                self.buffer.clear()
+            self.last_update = now
+
+    def _on_tf(self, raw):
+        self._feed(raw, False)
+
+    def _on_tf_static(self, raw):
+        self._feed(raw, True)
+
+    def _feed(self, raw, static):
+        header = getattr(raw, "_connection_header", None) or {}
+        topic = "/tf_static" if static else "/tf"
+        if header.get("type") != _TF_MESSAGE_TYPE:
+            self._drop(topic, "the connection carries %s, not %s" % (header.get("type"), _TF_MESSAGE_TYPE))
+            return
+        self.check_for_reset()
+        who = header.get("callerid", "default_authority")
+        lock, scratch = self._scratch[static]
+        set_transform = self.buffer.set_transform_static if static else self.buffer.set_transform
+        with lock:
+            try:
+                set_transforms_from_bytes(set_transform, raw._buff, who, scratch)
+            except (struct.error, IndexError, UnicodeDecodeError) as error:
+                self._drop(topic, "a malformed TFMessage from %s (%s); the transforms before it were kept"
+                           % (who, error))
+
+    def _drop(self, topic, problem):
+        if self._host is not None:
+            self._host.warn_throttle(_BAD_WIRE_LOG_PERIOD_S, "dropping a message on %s: %s" % (topic, problem),
+                                     key=("wire", topic))
 
 
 class _PeerListener(rospy.SubscribeListener):
@@ -331,7 +434,7 @@ class RosHost(Host):
             if shared.tf_buffer is None:
                 shared.tf_buffer = tf2_ros.Buffer(rospy.Duration(shared.cache_time_s))
             if shared.tf_listener is None and shared.make_listener:
-                shared.tf_listener = tf2_ros.TransformListener(shared.tf_buffer)
+                shared.tf_listener = WireTransformListener(shared.tf_buffer, self)
         return shared.tf_buffer
 
     def _to_rostime(self, stamp):
@@ -374,8 +477,11 @@ class RosHost(Host):
     def can_transform(self, target_frame, source_frame, stamp, timeout=0.0):
         when = self._to_rostime(stamp)
         try:
+            if not timeout:
+                # what tf2_ros's Buffer.can_transform does for a zero timeout, without its Duration objects
+                return bool(self.tf_buffer.can_transform_core(target_frame, source_frame, when)[0])
             return bool(self.tf_buffer.can_transform(target_frame, source_frame, when,
-                                                     rospy.Duration.from_sec(timeout or 0.0)))
+                                                     rospy.Duration.from_sec(timeout)))
         except (tf2_ros.TransformException, rospy.ROSException):
             return False
 
