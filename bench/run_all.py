@@ -7,7 +7,10 @@ The live rows come first: bench_live.py plays every shared conformance
 case (../shared/conformance/cases, or --shared DIR) through the live node
 and puts its CPU per tick, start-up CPU and peak RSS beside the C++ node's
 (the golden timing.json); the in-process rows after them are the breakdown.
-Each suite (bench_live.py, bench_kernels.py, bench_cycles.py, bench_node.py) runs in its
+The scale rows (bench_scale.py) close the table; their plot is
+build/bench/scale.png.
+Each suite (bench_live.py, bench_kernels.py, bench_cycles.py, bench_node.py,
+bench_scale.py) runs in its
 own process, so that one's memory and threads do not weigh on the next;
 its progress goes to build/bench/<suite>.log and its rows come back as
 JSON. The table is printed and written to build/bench/results.md (rows also
@@ -32,6 +35,7 @@ SUITES = (
     ("kernels", "bench_kernels.py", [], ["--repeats", "3"]),
     ("cycles", "bench_cycles.py", [], ["--repeats", "2"]),
     ("node", "bench_node.py", [], ["--warm-runs", "2"]),
+    ("scale", "bench_scale.py", [], ["--cycles", "4"]),
 )
 
 
@@ -55,7 +59,7 @@ def machine_line():
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer repetitions (a smoke run)")
-    parser.add_argument("--only", default="live,kernels,cycles,node")
+    parser.add_argument("--only", default="live,kernels,cycles,node,scale")
     parser.add_argument("--shared", default=None, help="the shared folder with conformance/ (default ../shared)")
     args = parser.parse_args(argv)
     only = set(args.only.split(","))
