@@ -14,6 +14,7 @@ import threading
 import numpy as np
 
 from costmap_2d_py.host import Stamp, Transform, TransformException
+from costmap_2d_py.kernels import obstacle as _obstacle_kernels
 from costmap_2d_py.sensor_data import nsec_to_sec, sec_to_nsec, stamp_to_nsec
 
 
@@ -73,17 +74,13 @@ def transform_cloud(points, transform):
     twx, twy, twz = tx * w, ty * w, tz * w
     txx, txy, txz = tx * x, ty * x, tz * x
     tyy, tyz, tzz = ty * y, tz * y, tz * z
-    m = (
+    m = np.array([
         (one - (tyy + tzz), txy - twz, txz + twy),
         (txy + twz, one - (txx + tzz), tyz - twx),
         (txz - twy, tyz + twx, one - (txx + tyy)),
-    )
-    pts = np.asarray(points, dtype=np.float32)
-    px, py, pz = pts[:, 0], pts[:, 1], pts[:, 2]
-    out = np.empty(pts.shape, dtype=np.float32)
-    for row in range(3):
-        out[:, row] = ((m[row][0] * px + m[row][1] * py) + m[row][2] * pz) + t[row]
-    return out
+    ], dtype=np.float32)
+    pts = np.ascontiguousarray(points, dtype=np.float32).reshape(-1, 3)
+    return _obstacle_kernels.transform_points_f32(pts, m, t)
 
 
 def transform_point(point, transform):

@@ -150,3 +150,20 @@ def raytrace_points(flat_map, size_x, size_y, origin_x, origin_y, resolution, ma
         scale = ratio if ratio < 1.0 else 1.0
         min_x, min_y, max_x, max_y = _touch(ox + dx * scale, oy + dy * scale, min_x, min_y, max_x, max_y)
     return min_x, min_y, max_x, max_y
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def transform_points_f32(points, matrix, translation):
+    """(N, 3) float32 points through a float32 rotation `matrix` (3, 3) and
+    `translation` (3,): out[i, r] = ((m[r,0] * x + m[r,1] * y) + m[r,2] * z) + t[r],
+    every product and sum rounded to float32 (tf2_sensor_msgs' doTransform,
+    as observation.transform_cloud specifies). A new (N, 3) float32 array."""
+    n = points.shape[0]
+    out = np.empty((n, 3), dtype=np.float32)
+    for i in range(n):
+        x = points[i, 0]
+        y = points[i, 1]
+        z = points[i, 2]
+        for r in range(3):
+            out[i, r] = ((matrix[r, 0] * x + matrix[r, 1] * y) + matrix[r, 2] * z) + translation[r]
+    return out
