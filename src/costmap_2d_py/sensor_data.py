@@ -108,8 +108,7 @@ def _ranges_array(values):
             arr = np.asarray(values)
         except (TypeError, ValueError):
             raise SensorDataError("ranges", type(values).__name__, "is not a sequence of numbers") from None
-    if arr.ndim != 1 or not (np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)
-                             or arr.size == 0):
+    if arr.ndim != 1 or not (arr.dtype.kind in "fiu" or arr.size == 0):
         raise SensorDataError("ranges", "dtype %s shape %s" % (arr.dtype, arr.shape),
                               "is not a flat sequence of numbers")
     return arr.astype(np.float32, copy=False)
@@ -174,6 +173,26 @@ def check_scan_geometry(scan):
                               % (float(angle_min), float(angle_max), float(angle_increment), implied))
 
 
+_BEAM_DIRECTIONS = {}
+_BEAM_DIRECTIONS_KEPT = 32
+
+
+def beam_directions(angle_min, angle_increment, count):
+    """(cos, sin) of every beam of a scan geometry (kernels.obstacle.scan_cos_sin),
+    read-only float64 arrays, remembered for the few geometries a node sees."""
+    key = (angle_min, angle_increment, count)
+    found = _BEAM_DIRECTIONS.get(key)
+    if found is None:
+        cos_a, sin_a = _kernels.scan_cos_sin(angle_min, angle_increment, count)
+        cos_a.flags.writeable = False
+        sin_a.flags.writeable = False
+        found = (cos_a, sin_a)
+        if len(_BEAM_DIRECTIONS) >= _BEAM_DIRECTIONS_KEPT:
+            _BEAM_DIRECTIONS.clear()
+        _BEAM_DIRECTIONS[key] = found
+    return found
+
+
 def laser_scan_to_points(scan, inf_is_valid=False, high_fidelity=True):
     """Project a LaserScan into its own frame: (N, 3) float32 points.
 
@@ -202,28 +221,18 @@ def laser_scan_to_points(scan, inf_is_valid=False, high_fidelity=True):
     range_min = _scalar_float32(scan, "range_min")
     range_max = _scalar_float32(scan, "range_max")
     for name, value in (("angle_min", angle_min), ("angle_max", angle_max), ("angle_increment", angle_increment)):
-        if not np.isfinite(value):
+        if not math.isfinite(value):
             raise SensorDataError(name, float(value), "is not finite")
     if angle_increment == 0:
         raise SensorDataError("angle_increment", 0.0, "is zero")
-    ranges = _ranges_array(scan.ranges)
+    ranges = np.ascontiguousarray(_ranges_array(scan.ranges))
     n = ranges.shape[0]
-
-    if inf_is_valid:
-        replace = ~np.isfinite(ranges) & (ranges > 0)
-        if replace.any():
-            ranges = ranges.copy()
-            ranges[replace] = range_max - _INF_EPSILON
-
-    # float32 against float32 (range_max promoted to double compares the same)
-    with np.errstate(invalid="ignore"):
-        keep = np.flatnonzero((ranges < range_max) & (ranges >= range_min))
-    cos_a, sin_a = _kernels.scan_cos_sin(float(angle_min), float(angle_increment), n)
-    kept = ranges[keep].astype(np.float64)
-    points = np.zeros((keep.shape[0], 3), dtype=np.float32)
-    points[:, 0] = kept * cos_a[keep]
-    points[:, 1] = kept * sin_a[keep]
-    if high_fidelity and n == 1 and keep.shape[0]:
+    # float32 against float32 (range_max promoted to double compares the same);
+    # with inf_is_valid, +inf becomes range_max - 0.0001 (float32) first
+    cos_a, sin_a = beam_directions(float(angle_min), float(angle_increment), n)
+    points = _kernels.project_scan(ranges, cos_a, sin_a, range_min, range_max, bool(inf_is_valid),
+                                   np.float32(range_max - _INF_EPSILON))
+    if high_fidelity and n == 1 and points.shape[0]:
         points[:] = np.nan
     return points
 

@@ -167,3 +167,53 @@ def transform_points_f32(points, matrix, translation):
         for r in range(3):
             out[i, r] = ((matrix[r, 0] * x + matrix[r, 1] * y) + matrix[r, 2] * z) + translation[r]
     return out
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def project_scan(ranges, cos_a, sin_a, range_min, range_max, replace_inf, inf_replacement):
+    """LaserProjection of float32 `ranges` in one pass: (N, 3) float32 points
+    of the beams with range_min <= r < range_max (float32 comparisons), beam
+    i along (cos_a[i], sin_a[i]) (scan_cos_sin of the scan's angles),
+    x = float32(double(r) * cos), y = float32(double(r) * sin), z = 0. With
+    replace_inf, +inf readings are taken as `inf_replacement` first."""
+    n = ranges.shape[0]
+    keep = np.empty(n, dtype=np.bool_)
+    values = np.empty(n, dtype=np.float32)
+    count = 0
+    for i in range(n):
+        r = ranges[i]
+        if replace_inf and r == np.inf:
+            r = inf_replacement
+        values[i] = r
+        keep[i] = r < range_max and r >= range_min
+        if keep[i]:
+            count += 1
+    points = np.zeros((count, 3), dtype=np.float32)
+    k = 0
+    for i in range(n):
+        if keep[i]:
+            r64 = np.float64(values[i])
+            points[k, 0] = r64 * cos_a[i]
+            points[k, 1] = r64 * sin_a[i]
+            k += 1
+    return points
+
+
+@numba.njit(cache=True, nogil=True)
+def count_no_return(ranges, range_min, range_max):
+    """Of float32 `ranges`: (NaN, +inf, -inf, finite below range_min, finite
+    at or above range_max) counts, in one pass."""
+    nan = pos_inf = neg_inf = below = at_or_above = 0
+    for i in range(ranges.shape[0]):
+        r = ranges[i]
+        if r != r:
+            nan += 1
+        elif r == np.inf:
+            pos_inf += 1
+        elif r == -np.inf:
+            neg_inf += 1
+        elif r < range_min:
+            below += 1
+        elif r >= range_max:
+            at_or_above += 1
+    return nan, pos_inf, neg_inf, below, at_or_above

@@ -356,15 +356,11 @@ class ObstacleLayer(CostmapLayer):
         """NaN, inf and out-of-range readings are valid (REP 117) and, as in
         the reference, mark and clear nothing; say so at most once a minute
         per source, so a user whose sensor leaves no trace learns why."""
-        ranges = np.asarray(message.ranges, dtype=np.float32)
+        ranges = np.ascontiguousarray(message.ranges, dtype=np.float32)
         if ranges.size == 0:
             return
-        nan = int(np.count_nonzero(np.isnan(ranges)))
-        pos_inf = int(np.count_nonzero(np.isposinf(ranges)))
-        neg_inf = int(np.count_nonzero(np.isneginf(ranges)))
-        finite = ranges[np.isfinite(ranges)]
-        below = int(np.count_nonzero(finite < np.float32(message.range_min)))
-        at_or_above = int(np.count_nonzero(finite >= np.float32(message.range_max)))
+        nan, pos_inf, neg_inf, below, at_or_above = _kernels.count_no_return(
+            ranges, np.float32(message.range_min), np.float32(message.range_max))
         unused = nan + neg_inf + below + at_or_above + (0 if inf_is_valid else pos_inf)
         if unused == 0:
             return
