@@ -146,7 +146,7 @@ test: deps build
 	echo "total: $$passed passed, $$failed failed$$([ $$skipped -eq 0 ] || echo ", $$skipped skipped")"; \
 	[ $$unit_rc -eq 0 ] && [ $$rostest_rc -eq 0 ]
 
-# `make demo [DEMO_SECONDS=20] [RVIZ=1]`: see scripts/run_demo (ros/demo.py).
+# `make demo [DEMO_SECONDS=20] [RVIZ=1]`: see scripts/run_demo (sim/demo.py).
 DEMO_SECONDS ?= 20
 RVIZ ?= 0
 demo: build

@@ -22,7 +22,7 @@ Rows:
   PointCloud2 and a 720-beam LaserScan, then inflation), the robot moving
   2 cm and 0.01 rad a cycle; the cycle includes the two messages' callbacks;
 - each conformance case (test/data/conformance) replayed by
-  ros.replay.BagReplay: CPU of update_map + publish_step per bag tick
+  tools.replay.BagReplay: CPU of update_map + publish_step per bag tick
   (median and p95 over the ticks of every repetition, after a warm-up
   replay), next to the C++ node's schedstat CPU per tick; and the whole tick
   as the C++ figure counts it (the tick's incoming messages deserialized from
@@ -305,7 +305,8 @@ def run_local(repeats, rng, cycles=25):
 def case_replay_class():
     """BagReplay with per-tick CPU accounting (a class made on first use: it
     needs the ROS Python modules)."""
-    from costmap_2d_py.ros import costmap_2d_ros, replay
+    from costmap_2d_py.ros import costmap_2d_ros
+    from costmap_2d_py.tools import replay
 
     class TimedCostmap2DROS(costmap_2d_ros.Costmap2DROS):
         sink = None
@@ -387,7 +388,7 @@ def case_replay_class():
 
 
 def load_case(case):
-    from costmap_2d_py.ros import replay
+    from costmap_2d_py.tools import replay
 
     folder = os.path.join(common.CONFORMANCE_DATA, case)
     params = replay.load_params_yaml(os.path.join(folder, "params.yaml"))

@@ -38,7 +38,7 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import common  # noqa: E402
 
-from costmap_2d_py.ros.demo import free_port  # noqa: E402
+from costmap_2d_py.sim.ports import free_port  # noqa: E402
 
 import numpy as np  # noqa: E402
 
@@ -136,7 +136,7 @@ class GridProbe:
 
 def case_inputs():
     """The static_only map message and its transforms (from the case's bag)."""
-    from costmap_2d_py.ros import replay
+    from costmap_2d_py.tools import replay
 
     folder = os.path.join(common.CONFORMANCE_DATA, CASE)
     events = replay.read_bag_events(os.path.join(folder, "input.bag"))
@@ -154,7 +154,7 @@ def expected_big_grid(occupancy):
     """What the node must publish for the big map: the static + inflation
     costmap of the case's parameters over `occupancy`, computed offline."""
     from costmap_2d_py.host import InMemoryHost
-    from costmap_2d_py.ros import replay
+    from costmap_2d_py.tools import replay
     from costmap_2d_py.ros.costmap_2d_ros import Costmap2DROS
     from costmap_2d_py.ros.publisher import translate_costs
 

@@ -19,7 +19,7 @@ this process as the robot:
   the laser, voxel layer on the depth cloud, inflation; update 10 Hz,
   publish 10 Hz;
 * the robot drives a closed loop through the floor plan at 0.5 m/s (pure
-  pursuit, costmap_2d_py.sim), tf at 50 Hz; a 720-beam laser at 40 Hz and a
+  pursuit, costmap_2d_py.sim.world), tf at 50 Hz; a 720-beam laser at 40 Hz and a
   250 x 200 depth camera (50 000 points, organised, NaN where there is no
   return) at 15 Hz, ray cast in the simulated world.
 
@@ -48,7 +48,7 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(REPO, "src"))
 os.environ.setdefault("NUMBA_CACHE_DIR", os.path.join(REPO, "build", "numba_cache"))
 
-from costmap_2d_py.ros.demo import free_port  # noqa: E402
+from costmap_2d_py.sim.ports import free_port  # noqa: E402
 
 NODE_NAME = "costmap_node"
 COSTMAPS = {
@@ -143,8 +143,8 @@ class Robot(threading.Thread):
         from nav_msgs.msg import OccupancyGrid
         from sensor_msgs.msg import LaserScan, PointCloud2, PointField
 
-        from costmap_2d_py import sim
-        from costmap_2d_py.demo_map import demo_floor_grid
+        from costmap_2d_py.sim import world as sim
+        from costmap_2d_py.sim.demo_map import demo_floor_grid
 
         self.np, self.rospy, self.sim = np, rospy, sim
         self.LaserScan, self.PointCloud2, self.PointField = LaserScan, PointCloud2, PointField

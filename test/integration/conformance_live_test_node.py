@@ -3,7 +3,7 @@
 
 For each case of test/data/conformance/, in sequence: the case's parameters
 go under /costmap_node, `rosrun costmap_2d_py node` starts in a session of
-its own, the package's lockstep player (costmap_2d_py.ros.lockstep_player)
+its own, the package's lockstep player (costmap_2d_py.sim.lockstep_player)
 plays input.bag to it in simulated time (a tick's messages, then the tick,
 then the footprint stamped with it), and the node is stopped and its
 parameters deleted. Asserted per case:
@@ -31,7 +31,7 @@ import rostest
 from map_msgs.msg import OccupancyGridUpdate
 from nav_msgs.msg import OccupancyGrid
 
-from costmap_2d_py.ros import lockstep_player
+from costmap_2d_py.sim import lockstep_player
 
 PKG = "costmap_2d_py"
 HERE = os.path.dirname(os.path.realpath(__file__))

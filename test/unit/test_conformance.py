@@ -7,7 +7,7 @@ import os
 import numpy as np
 import pytest
 
-from costmap_2d_py.ros import replay
+from costmap_2d_py.tools import replay
 
 DATA = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data", "conformance")
 CASES = ["static_only", "local_laser", "voxel_cloud", "pre_hydro"]

@@ -1,11 +1,9 @@
-"""Tests of ros/demo.py's bookkeeping (no master): cycle-time attribution, grids + updates, arguments."""
-
-from types import SimpleNamespace
+"""Tests of sim/demo.py's bookkeeping (no master): cycle-time attribution, grids + updates, arguments."""
 
 import numpy as np
 import pytest
 
-from costmap_2d_py.ros import demo
+from costmap_2d_py.sim import demo
 
 
 def test_attribute_cycles_to_the_footprint_just_before():
@@ -27,13 +25,10 @@ def test_attribute_cycles_ties_and_window():
 
 def test_costmap_watch_applies_updates_to_the_last_full_grid():
     watch = demo.CostmapWatch("local_costmap")
-    info = SimpleNamespace(width=4, height=3, resolution=0.05,
-                           origin=SimpleNamespace(position=SimpleNamespace(x=1.0, y=2.0)))
-    watch.on_update(SimpleNamespace(x=0, y=0, width=1, height=1, data=np.array([7], dtype=np.int8)))
+    watch.on_update(0, 0, np.array([[7]], dtype=np.int8))
     assert watch.grid is None and watch.update_count == 1  # nothing to apply it to yet
-    watch.on_grid(SimpleNamespace(info=info, header=SimpleNamespace(frame_id="odom"),
-                                  data=np.zeros(12, dtype=np.int8)))
-    watch.on_update(SimpleNamespace(x=1, y=1, width=2, height=2, data=np.array([1, 2, 3, 4], dtype=np.int8)))
+    watch.on_grid(np.zeros((3, 4), dtype=np.int8), 0.05, (1.0, 2.0), "odom")
+    watch.on_update(1, 1, np.array([[1, 2], [3, 4]], dtype=np.int8))
     assert watch.grid.tolist() == [[0, 0, 0, 0], [0, 1, 2, 0], [0, 3, 4, 0]]
     assert watch.info == {"resolution": 0.05, "origin": [1.0, 2.0, 0.0]}
     assert (watch.full_count, watch.update_count, watch.frame) == (1, 2, "odom")
@@ -59,3 +54,15 @@ def test_arguments_from_the_environment(monkeypatch):
 def test_cycle_log_pattern():
     assert demo.CYCLE_LOG.match("Map update time: 0.003141593").group(1) == "0.003141593"
     assert demo.CYCLE_LOG.match("Map update loop missed its desired rate") is None
+
+
+def test_log_watch_counts_problems_and_cycle_times():
+    logs = demo.LogWatch("/demo_monitor")
+    logs.on_log("/costmap_node", "DEBUG", "Map update time: 0.004", 10.5)
+    logs.on_log("/sim_robot", "DEBUG", "Map update time: 0.5", 10.6)  # not the costmap node
+    logs.on_log("/costmap_node", "WARN", "Map update loop missed its desired rate of 5.0Hz", 11.0)
+    logs.on_log("/costmap_node", "WARN", "Map update loop missed its desired rate of 4.0Hz", 11.2)
+    logs.on_log("/demo_monitor", "ERROR", "our own line", 11.3)
+    logs.on_log("/map_server", "INFO", "Sending map", 11.4)
+    assert logs.cycle_samples == [(10.5, 0.004)]
+    assert dict(logs.problems) == {("WARN", "/costmap_node", "Map update loop missed its desired rate of #Hz"): 2}

@@ -1,10 +1,10 @@
-"""Tests of costmap_2d_py.demo_map: the bundled maps/demo_floor.* are what the generator makes, and the plan's features."""
+"""Tests of costmap_2d_py.sim.demo_map: the bundled maps/demo_floor.* are what the generator makes, and the plan's features."""
 
 import os
 
 import numpy as np
 
-from costmap_2d_py import demo_map
+from costmap_2d_py.sim import demo_map
 from costmap_2d_py.map_io import load_map, parse_map_yaml
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
-from costmap_2d_py.ros import lockstep_player as lp
+from costmap_2d_py.sim import lockstep_player as lp
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 DATA = os.path.join(REPO, "test", "data", "conformance")
@@ -31,7 +31,7 @@ def params_of(case):
 
 
 def test_import_needs_no_rospy():
-    code = "import sys; import costmap_2d_py.ros.lockstep_player; sys.exit('rospy' in sys.modules)"
+    code = "import sys; import costmap_2d_py.sim.lockstep_player; sys.exit('rospy' in sys.modules)"
     env = dict(os.environ, PYTHONPATH=os.path.join(REPO, "src"))
     assert subprocess.run([sys.executable, "-c", code], env=env).returncode == 0
 

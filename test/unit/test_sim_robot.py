@@ -1,4 +1,4 @@
-"""Tests of ros/sim_robot.py: the demo robot on the bundled map (its pose, frames, scan and cloud), no master."""
+"""Tests of sim/robot.py: the demo robot on the bundled map (its pose, frames, scan and cloud, the static tree), no master."""
 
 import math
 import os
@@ -6,10 +6,10 @@ import os
 import numpy as np
 import pytest
 import yaml
-from sensor_msgs.msg import PointCloud2, PointField
 
 from costmap_2d_py.map_io import load_map
-from costmap_2d_py.ros import sim_robot
+from costmap_2d_py.sim import robot as sim_robot
+from costmap_2d_py.sim import world as sim
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
@@ -61,8 +61,8 @@ def test_cloud_sees_floor_and_the_low_step(demo):
     assert pts.shape == (60, 80, 3) and pts.dtype == np.float32
     # back to the map frame: optical -> camera_link -> base_link -> map
     cx, cy, cz, pitch = robot.camera_pose
-    rot = sim_robot.sim.rotation_rpy(0, 0, robot.yaw) @ robot.camera_rotation @ robot.optical_rotation
-    origin = np.array([robot.x, robot.y, 0.0]) + sim_robot.sim.rotation_rpy(0, 0, robot.yaw) @ [cx, cy, cz]
+    rot = sim.rotation_rpy(0, 0, robot.yaw) @ robot.camera_rotation @ robot.optical_rotation
+    origin = np.array([robot.x, robot.y, 0.0]) + sim.rotation_rpy(0, 0, robot.yaw) @ [cx, cy, cz]
     valid = np.isfinite(pts[:, :, 2])
     world = pts[valid].astype(np.float64) @ rot.T + origin
     assert valid[-1].all()  # the bottom row sees the floor right in front
@@ -80,17 +80,24 @@ def test_drive_follows_the_loop(demo):
     assert robot.v == pytest.approx(0.4)
 
 
-def test_cloud_message_layout():
-    pts = np.arange(2 * 3 * 3, dtype=np.float32).reshape(2, 3, 3)
-    pts[1, 2] = np.nan
-    msg = sim_robot.cloud_message(pts, "camera_depth_optical_frame", 0)
-    assert (msg.height, msg.width, msg.point_step, msg.row_step) == (2, 3, 16, 48)
-    assert [(f.name, f.offset, f.datatype, f.count) for f in msg.fields] == [
-        ("x", 0, PointField.FLOAT32, 1), ("y", 4, PointField.FLOAT32, 1), ("z", 8, PointField.FLOAT32, 1)]
-    assert msg.is_dense is False and msg.is_bigendian is False
-    assert isinstance(msg, PointCloud2) and len(msg.data) == 2 * 3 * 16
-    back = np.frombuffer(msg.data, dtype="<f4").reshape(2, 3, 4)[:, :, :3]
-    np.testing.assert_array_equal(back, pts)
+def test_static_tree(demo):
+    params, grid = demo
+    robot = sim_robot.SimRobot(params, grid)
+    tree = {(parent, child): (xyz, q) for parent, child, xyz, q in sim_robot.static_transforms(robot)}
+    assert sorted(tree) == [("base_link", "camera_link"), ("base_link", "laser"),
+                            ("camera_link", "camera_depth_optical_frame"), ("map", "odom")]
+    xyz, q = tree[("map", "odom")]
+    assert xyz == (0.3, -0.2, 0.0)
+    assert q == pytest.approx((0.0, 0.0, math.sin(0.015), math.cos(0.015)))
+    # the optical frame: z forward, x right, y down in camera_link (REP 103)
+    _, q = tree[("camera_link", "camera_depth_optical_frame")]
+    assert q == pytest.approx((-0.5, 0.5, -0.5, 0.5))
+
+
+def test_every_ticks():
+    assert sim_robot.every_ticks(100.0, 12.5) == 8
+    assert sim_robot.every_ticks(100.0, 6.25) == 16
+    assert sim_robot.every_ticks(100.0, 0.0) == 0
 
 
 def test_bad_parameters_are_named(demo):

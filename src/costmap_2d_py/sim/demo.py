@@ -28,6 +28,9 @@ What it does, in order:
 
 Exit status 0 when both costmaps updated and published, every demo node
 stayed up and both PNGs were written; otherwise 1 with the reason.
+
+The bookkeeping is here; the monitor node's subscriptions, services and
+master queries are ros/demo_monitor.py.
 """
 
 import argparse
@@ -37,7 +40,6 @@ import os
 import re
 import shutil
 import signal
-import socket
 import subprocess
 import sys
 import threading
@@ -45,6 +47,9 @@ import time
 from collections import Counter
 
 import numpy as np
+
+from ..tools.render import write_png
+from .ports import free_port
 
 COSTMAPS = ("global_costmap", "local_costmap")
 NODE = "/costmap_node"
@@ -61,14 +66,6 @@ def _show(path):
     """A path as the user would type it: relative below the working directory, else absolute."""
     rel = os.path.relpath(path)
     return path if rel.startswith("..") else rel
-
-
-def free_port():
-    sock = socket.socket()
-    sock.bind(("127.0.0.1", 0))
-    port = sock.getsockname()[1]
-    sock.close()
-    return port
 
 
 def percentile(values, q):
@@ -126,30 +123,32 @@ class CostmapWatch:
         self.footprint_stamps = []
         self.first_full_wall = None
 
-    def on_grid(self, msg):
-        data = np.array(msg.data, dtype=np.int8).reshape(msg.info.height, msg.info.width)
+    def on_grid(self, data, resolution, origin_xy, frame):
+        """A full grid: int8 (height, width), row 0 the origin row (copied)."""
+        data = np.array(data, dtype=np.int8)
         with self.lock:
             self.grid = data
-            self.info = {"resolution": float(msg.info.resolution),
-                         "origin": [msg.info.origin.position.x, msg.info.origin.position.y, 0.0]}
-            self.frame = msg.header.frame_id
+            self.info = {"resolution": float(resolution), "origin": [float(origin_xy[0]), float(origin_xy[1]), 0.0]}
+            self.frame = frame
             self.full_count += 1
             if self.first_full_wall is None:
                 self.first_full_wall = time.monotonic()
 
-    def on_update(self, msg):
+    def on_update(self, x, y, patch):
+        """An update window: int8 (height, width) whose first cell is (x, y)."""
         with self.lock:
             self.update_count += 1
             if self.grid is None:
                 return
-            patch = np.asarray(msg.data, dtype=np.int8).reshape(msg.height, msg.width)
-            self.grid[msg.y:msg.y + msg.height, msg.x:msg.x + msg.width] = patch
+            height, width = patch.shape
+            self.grid[y:y + height, x:x + width] = patch
 
-    def on_footprint(self, msg):
+    def on_footprint(self, points, stamp_s):
+        """The footprint polygon ((N, 2) metres) of one update cycle, stamped stamp_s."""
         with self.lock:
-            self.footprint = np.array([[p.x, p.y] for p in msg.polygon.points], dtype=np.float64)
+            self.footprint = np.array(points, dtype=np.float64).reshape(-1, 2)
             self.footprint_wall.append(time.monotonic())
-            self.footprint_stamps.append(msg.header.stamp.to_sec())
+            self.footprint_stamps.append(float(stamp_s))
 
     def snapshot(self):
         with self.lock:
@@ -169,21 +168,20 @@ class LogWatch:
         self.problems = Counter()  # (level, node, text) -> count
         self.died = []
 
-    def on_log(self, msg):
-        from rosgraph_msgs.msg import Log
-
-        if msg.name == self.own_name:
+    def on_log(self, node, level, text, stamp_s):
+        """One /rosout line: the node's name, its level (DEBUG, INFO, WARN,
+        ERROR, FATAL), the text, its stamp in seconds."""
+        if node == self.own_name:
             return
         with self.lock:
-            if msg.level == Log.DEBUG:
-                match = CYCLE_LOG.match(msg.msg)
-                if match and msg.name == NODE:
-                    self.cycle_samples.append((msg.header.stamp.to_sec(), float(match.group(1))))
-            elif msg.level >= Log.WARN:
-                level = {Log.WARN: "WARN", Log.ERROR: "ERROR", Log.FATAL: "FATAL"}.get(msg.level, str(msg.level))
+            if level == "DEBUG":
+                match = CYCLE_LOG.match(text)
+                if match and node == NODE:
+                    self.cycle_samples.append((float(stamp_s), float(match.group(1))))
+            elif level in ("WARN", "ERROR", "FATAL"):
                 # numbers vary from one line to the next; count the lines by their words
-                text = re.sub(r"[-+]?\d+(\.\d+)?", "#", msg.msg.strip().splitlines()[0] if msg.msg.strip() else "")
-                self.problems[(level, msg.name, text)] += 1
+                text = re.sub(r"[-+]?\d+(\.\d+)?", "#", text.strip().splitlines()[0] if text.strip() else "")
+                self.problems[(level, node, text)] += 1
 
 
 def attribute_cycles(samples, stamps_by_costmap, window=(float("-inf"), float("inf")), tolerance=0.05):
@@ -255,8 +253,9 @@ def main(argv=None):
         raise KeyboardInterrupt("signal %d" % signum)
 
     signal.signal(signal.SIGTERM, on_signal)
+    monitor = []  # the monitor node, once it runs
     try:
-        return _run(args, repo, out_dir, log_dir, port, procs)
+        return _run(args, repo, out_dir, log_dir, port, procs, monitor)
     except DemoError as exc:
         print("demo: FAILED: %s" % exc, flush=True)
         return 1
@@ -264,56 +263,43 @@ def main(argv=None):
         print("demo: interrupted", flush=True)
         return 130
     finally:
-        try:
-            import rospy
-
-            rospy.signal_shutdown("demo over")
-        except Exception:  # rospy never started: nothing to shut down
-            pass
+        if monitor:
+            monitor[0].shutdown("demo over")
         procs.stop_all()
         print("demo: stopped everything it started (logs: %s)" % _show(log_dir), flush=True)
 
 
 def _wait_for_master(timeout):
-    import rosgraph
+    from ..ros.demo_monitor import master_online
 
     deadline = time.monotonic() + timeout
-    while not rosgraph.is_master_online():
+    while not master_online():
         if time.monotonic() > deadline:
             raise DemoError("the ROS master did not come up within %.0f s (see roscore.log)" % timeout)
         time.sleep(0.1)
 
 
-def _run(args, repo, out_dir, log_dir, port, procs):
+def _run(args, repo, out_dir, log_dir, port, procs, monitor_box):
+    from ..ros.demo_monitor import DemoMonitor
+
     print("demo: roscore at %s (logs: %s)" % (os.environ["ROS_MASTER_URI"], _show(log_dir)), flush=True)
     roscore = procs.start("roscore", ["roscore", "-p", str(port)], os.path.join(log_dir, "roscore.log"))
     _wait_for_master(30.0)
 
-    import rospy
-    from geometry_msgs.msg import PolygonStamped
-    from map_msgs.msg import OccupancyGridUpdate
-    from nav_msgs.msg import OccupancyGrid
-    from rosgraph_msgs.msg import Log
-    from rospy.numpy_msg import numpy_msg
-
-    rospy.init_node("demo_monitor", disable_signals=True)
-    logs = LogWatch(rospy.get_name())
-    rospy.Subscriber("/rosout_agg", Log, logs.on_log, queue_size=1000)
+    monitor = DemoMonitor("demo_monitor")
+    monitor_box.append(monitor)
+    logs = LogWatch(monitor.name)
+    monitor.watch_logs(logs.on_log)
     watches = {}
     for name in COSTMAPS:
         watch = CostmapWatch(name)
-        base = "%s/%s/" % (NODE, name)
-        rospy.Subscriber(base + "costmap", numpy_msg(OccupancyGrid), watch.on_grid, queue_size=2)
-        rospy.Subscriber(base + "costmap_updates", numpy_msg(OccupancyGridUpdate), watch.on_update, queue_size=50)
-        rospy.Subscriber(base + "footprint", PolygonStamped, watch.on_footprint, queue_size=50)
+        monitor.watch_costmap("%s/%s/" % (NODE, name), watch.on_grid, watch.on_update, watch.on_footprint)
         watches[name] = watch
     map_info = {}
-    rospy.Subscriber("/map", numpy_msg(OccupancyGrid),
-                     lambda m: map_info.update(width=m.info.width, height=m.info.height,
-                                               resolution=m.info.resolution), queue_size=1)
+    monitor.watch_map_size("/map", lambda width, height, resolution: map_info.update(
+        width=width, height=height, resolution=resolution))
     voxel_count = [0]  # counted, not decoded
-    rospy.Subscriber(VOXEL_TOPIC, rospy.AnyMsg, lambda _m: voxel_count.__setitem__(0, voxel_count[0] + 1),
-                     queue_size=5)
+    monitor.count_messages(VOXEL_TOPIC, lambda: voxel_count.__setitem__(0, voxel_count[0] + 1))
 
     launch_args = ["use_sim_time:=%s" % ("true" if args.sim_time else "false"),
                    "time_scale:=%g" % args.time_scale]
@@ -335,21 +321,21 @@ def _run(args, repo, out_dir, log_dir, port, procs):
     startup_s = time.monotonic() - started
     print("demo: both costmaps up after %.1f s; watching for %g s" % (startup_s, args.seconds), flush=True)
 
-    _enable_cycle_logging(rospy)
+    _enable_cycle_logging(monitor)
     rviz = _start_rviz(args, repo, procs, log_dir)
 
     before = {n: w.snapshot() for n, w in watches.items()}
     window_start_wall = time.monotonic()
-    window_start_ros = rospy.get_time()
+    window_start_ros = monitor.ros_time_s()
     deadline = window_start_wall + args.seconds
     while time.monotonic() < deadline:
         _check_alive(roscore, launch, log_dir)
         time.sleep(0.2)
     window_s = time.monotonic() - window_start_wall
-    window_end_ros = rospy.get_time()
+    window_end_ros = monitor.ros_time_s()
     after = {n: w.snapshot() for n, w in watches.items()}
 
-    alive = _nodes_alive(rospy)
+    alive = _nodes_alive(monitor)
     written = _write_pictures(watches, out_dir)
     failures = _report(args, watches, before, after, window_s, (window_start_ros, window_end_ros), logs,
                        startup_s, map_info, voxel_count[0], alive, written)
@@ -385,14 +371,10 @@ def _check_alive(roscore, launch, log_dir):
         raise DemoError("roslaunch exited (status %s); last lines:\n%s" % (launch.returncode, _tail_node_log(log_dir)))
 
 
-def _enable_cycle_logging(rospy):
-    from roscpp.srv import SetLoggerLevel
-
-    try:
-        rospy.wait_for_service(NODE + "/set_logger_level", timeout=10.0)
-        rospy.ServiceProxy(NODE + "/set_logger_level", SetLoggerLevel)(logger="rosout", level="debug")
-    except (rospy.ROSException, rospy.ServiceException) as exc:
-        print("demo: could not switch the costmap node to DEBUG logging (%s): no cycle times" % exc, flush=True)
+def _enable_cycle_logging(monitor):
+    error = monitor.set_logger_level(NODE, "rosout", "debug", timeout_s=10.0)
+    if error:
+        print("demo: could not switch the costmap node to DEBUG logging (%s): no cycle times" % error, flush=True)
 
 
 def _start_rviz(args, repo, procs, log_dir):
@@ -409,19 +391,14 @@ def _start_rviz(args, repo, procs, log_dir):
     return procs.start("rviz", ["rviz", "-d", config], os.path.join(log_dir, "rviz.log"))
 
 
-def _nodes_alive(rospy):
-    import rosnode
-
-    try:
-        names = set(rosnode.get_node_names())
-    except rosnode.ROSNodeIOException:
+def _nodes_alive(monitor):
+    names = monitor.node_names()
+    if names is None:
         return {name: False for name in DEMO_NODES}
     return {name: name in names for name in DEMO_NODES}
 
 
 def _write_pictures(watches, out_dir):
-    from .render import write_png
-
     written = {}
     os.makedirs(out_dir, exist_ok=True)
     for name, watch in watches.items():

@@ -4,7 +4,7 @@
 
 The world is the map_server map ~map_file (every occupied cell a column
 ~wall_height tall) plus ~obstacles that the map does not show (boxes and
-cylinders, see sim.SimWorld.add_obstacles), so that the costmap's sensor
+cylinders, see sim/world.py's SimWorld.add_obstacles), so that the costmap's sensor
 layers have something of their own to mark. The robot follows the closed
 loop ~waypoints ([[x, y], ...] in the map frame) with pure pursuit at
 ~speed m/s, starting on the first waypoint facing the second.
@@ -33,6 +33,9 @@ clock: simulated time starts at ~clock_start seconds and advances by
 faster than the wall clock. With /use_sim_time true and ~publish_clock
 false it follows someone else's /clock. Sensor data and tf of one tick
 carry that tick's stamp, tf first.
+
+The robot, its sensors and the tick schedule are computed here; the node's
+topics, tf, /clock and parameters are ros/rig_io.py's SimRobotNode.
 """
 
 import math
@@ -41,7 +44,9 @@ import time
 
 import numpy as np
 
-from .. import sim
+from ..host import matrix_to_quaternion
+from ..map_io import MapFormatError, load_map
+from . import world as sim
 
 DEFAULTS = {
     "map_frame": "map",
@@ -71,6 +76,9 @@ DEFAULTS = {
 }
 LASER_DEFAULTS = {"beams": 720, "fov_deg": 270.0, "range_min": 0.05, "range_max": 8.0, "noise_std": 0.01,
                   "dropout_rate": 0.005}
+NS_PER_S = 10 ** 9
+# the private parameters the robot reads besides DEFAULTS
+EXTRA_PARAMS = ("map_file", "waypoints", "obstacles", "laser", "camera", "start_pose")
 CAMERA_DEFAULTS = {"width": 80, "height": 60, "hfov_deg": 58.0, "vfov_deg": 45.0, "min_depth": 0.3,
                    "max_depth": 4.0, "noise_std": 0.002, "noise_quadratic": 0.002}
 
@@ -97,6 +105,7 @@ class SimRobot:
         p = dict(DEFAULTS)
         p.update({k: v for k, v in params.items() if k in DEFAULTS})
         self.p = p
+        self.map_file = params.get("map_file", "")
         self.world = sim.SimWorld.from_map(grid, wall_height=float(p["wall_height"]))
         self.world.add_obstacles(params.get("obstacles") or [])
         waypoints = params.get("waypoints") or []
@@ -159,178 +168,88 @@ class SimRobot:
         return self.camera.points(self.world, position, optical, self.rng)
 
 
-# --------------------------------------------------------------------------
-# ROS
-
-
-def _transform(parent, child, stamp, x, y, z, quaternion):
-    from geometry_msgs.msg import TransformStamped
-
-    t = TransformStamped()
-    t.header.frame_id = parent
-    t.header.stamp = stamp
-    t.child_frame_id = child
-    t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = x, y, z
-    (t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z,
-     t.transform.rotation.w) = quaternion
-    return t
-
-
-def _rpy_quaternion(roll, pitch, yaw):
-    from ..host import matrix_to_quaternion
-
+def rpy_quaternion(roll, pitch, yaw):
+    """(x, y, z, w) of a fixed-axis roll, pitch, yaw rotation."""
     return tuple(float(v) for v in matrix_to_quaternion(sim.rotation_rpy(roll, pitch, yaw)))
 
 
-def cloud_message(points, frame_id, stamp):
-    """(height, width, 3) float32 -> numpy_msg(sensor_msgs/PointCloud2) with
-    x, y, z float32 at offsets 0, 4, 8 and point_step 16."""
-    from rospy.numpy_msg import numpy_msg
-    from sensor_msgs.msg import PointCloud2, PointField
-
-    height, width = points.shape[:2]
-    packed = np.zeros((height, width, 4), dtype="<f4")
-    packed[:, :, :3] = points
-    msg = numpy_msg(PointCloud2)()
-    msg.header.frame_id = frame_id
-    msg.header.stamp = stamp
-    msg.height, msg.width = height, width
-    msg.fields = [PointField(name=n, offset=4 * i, datatype=PointField.FLOAT32, count=1)
-                  for i, n in enumerate("xyz")]
-    msg.is_bigendian = False
-    msg.point_step = 16
-    msg.row_step = 16 * width
-    msg.data = packed.tobytes()  # uint8[] goes out as bytes
-    msg.is_dense = bool(np.isfinite(points).all())
-    return msg
-
-
-def _read_params(rospy):
-    params = {}
-    for key in list(DEFAULTS) + ["map_file", "waypoints", "obstacles", "laser", "camera", "start_pose"]:
-        if rospy.has_param("~" + key):
-            params[key] = rospy.get_param("~" + key)
-    return params
-
-
-def main(argv=None):
-    argv = list(sys.argv if argv is None else argv)
-    import rospy
-    import tf2_ros
-    from nav_msgs.msg import Odometry
-    from rosgraph_msgs.msg import Clock
-    from rospy.numpy_msg import numpy_msg
-    from sensor_msgs.msg import LaserScan, PointCloud2
-    from tf2_msgs.msg import TFMessage
-
-    from ..map_io import MapFormatError, load_map
-
-    rospy.init_node("sim_robot", argv=argv)
-    params = _read_params(rospy)
-    map_file = params.get("map_file")
-    if not map_file:
-        rospy.logfatal("sim_robot: the parameter ~map_file (a map_server YAML) is required")
-        return 2
-    try:
-        grid = load_map(map_file)
-        robot = SimRobot(params, grid)
-    except (MapFormatError, ValueError) as exc:
-        rospy.logfatal("sim_robot: %s" % exc)
-        return 1
-    if robot.driver is None:
-        rospy.logwarn("sim_robot: no ~waypoints: the robot stands still")
+def static_transforms(robot):
+    """The tree's fixed part: [(parent, child, (x, y, z), (qx, qy, qz, qw))]:
+    map -> odom, base -> laser, base -> camera, camera -> optical."""
     p = robot.p
-
-    use_sim_time = bool(rospy.get_param("/use_sim_time", False))
-    own_clock = use_sim_time and bool(p["publish_clock"])
-    clock_rate = float(p["clock_rate"])
-    time_scale = float(p["time_scale"])
-    if clock_rate <= 0 or time_scale <= 0:
-        rospy.logfatal("sim_robot: ~clock_rate and ~time_scale must be > 0")
-        return 2
-
-    def every(rate_name):
-        rate = float(p[rate_name])
-        return max(1, int(round(clock_rate / rate))) if rate > 0 else 0
-
-    tf_every, scan_every, cloud_every = every("tf_rate"), every("scan_rate"), every("cloud_rate")
-
-    clock_pub = rospy.Publisher("/clock", Clock, queue_size=10) if own_clock else None
-    tf_pub = rospy.Publisher("/tf", TFMessage, queue_size=100)
-    odom_pub = rospy.Publisher(p["odom_topic"], Odometry, queue_size=10)
-    scan_pub = rospy.Publisher(p["scan_topic"], numpy_msg(LaserScan), queue_size=5)
-    cloud_pub = rospy.Publisher(p["cloud_topic"], numpy_msg(PointCloud2), queue_size=2)
-
-    static = tf2_ros.StaticTransformBroadcaster()
-    zero = rospy.Time(0)
     ox, oy, oyaw = robot.odom_offset
     lx, ly, lz, lyaw = robot.laser_pose
     cx, cy, cz, pitch = robot.camera_pose
-    static.sendTransform([
-        _transform(p["map_frame"], p["odom_frame"], zero, ox, oy, 0.0, sim.yaw_quaternion(oyaw)),
-        _transform(p["base_frame"], p["laser_frame"], zero, lx, ly, lz, sim.yaw_quaternion(lyaw)),
-        _transform(p["base_frame"], p["camera_frame"], zero, cx, cy, cz, _rpy_quaternion(0.0, pitch, 0.0)),
-        _transform(p["camera_frame"], p["optical_frame"], zero, 0.0, 0.0, 0.0,
-                   _rpy_quaternion(*sim.OPTICAL_IN_CAMERA_RPY)),
-    ])
-    rospy.loginfo("sim_robot: %s, %d waypoints, %s time%s" % (
-        map_file, len(params.get("waypoints") or []), "simulated" if use_sim_time else "wall",
-        " (publishing /clock at %g Hz, x%g)" % (clock_rate, time_scale) if own_clock else ""))
+    return [
+        (p["map_frame"], p["odom_frame"], (ox, oy, 0.0), sim.yaw_quaternion(oyaw)),
+        (p["base_frame"], p["laser_frame"], (lx, ly, lz), sim.yaw_quaternion(lyaw)),
+        (p["base_frame"], p["camera_frame"], (cx, cy, cz), rpy_quaternion(0.0, pitch, 0.0)),
+        (p["camera_frame"], p["optical_frame"], (0.0, 0.0, 0.0), rpy_quaternion(*sim.OPTICAL_IN_CAMERA_RPY)),
+    ]
 
-    def now():
-        return rospy.Time.now()
+
+def every_ticks(clock_rate, rate):
+    """A publication at `rate` Hz on a `clock_rate` Hz tick: every how many
+    ticks (0: never)."""
+    return max(1, int(round(clock_rate / rate))) if rate > 0 else 0
+
+
+def run(robot, node):
+    """The tick loop: drive, tf + odometry, scan and cloud on their own
+    periods, each tick's outputs stamped with the tick; paced on the wall
+    clock. `node` is a ros.rig_io.SimRobotNode (or anything with its
+    methods). Returns the exit status."""
+    p = robot.p
+    own_clock = node.use_sim_time and bool(p["publish_clock"])
+    clock_rate = float(p["clock_rate"])
+    time_scale = float(p["time_scale"])
+    if clock_rate <= 0 or time_scale <= 0:
+        node.logfatal("sim_robot: ~clock_rate and ~time_scale must be > 0")
+        return 2
+    tf_every = every_ticks(clock_rate, float(p["tf_rate"]))
+    scan_every = every_ticks(clock_rate, float(p["scan_rate"]))
+    cloud_every = every_ticks(clock_rate, float(p["cloud_rate"]))
+    node.advertise(own_clock, p["odom_topic"], p["scan_topic"], p["cloud_topic"])
+    node.send_static_transforms(static_transforms(robot))
+    node.loginfo("sim_robot: %s, %d waypoints, %s time%s" % (
+        robot.map_file, 0 if robot.driver is None else len(robot.driver.starts),
+        "simulated" if node.use_sim_time else "wall",
+        " (publishing /clock at %g Hz, x%g)" % (clock_rate, time_scale) if own_clock else ""))
 
     # the first stamp: our own clock's start, or a running clock
     if own_clock:
-        t_sim = rospy.Time.from_sec(float(p["clock_start"]))
+        start_ns = int(round(float(p["clock_start"]) * NS_PER_S))
     else:
-        while not rospy.is_shutdown() and now().is_zero():
+        while not node.is_shutdown() and node.now_ns() == 0:
             time.sleep(0.01)
-        t_sim = now()
-    tick_ns = int(round(1e9 / clock_rate))
+        start_ns = node.now_ns()
+    tick_ns = int(round(NS_PER_S / clock_rate))
     wall_period = 1.0 / (clock_rate * time_scale) if own_clock else 1.0 / clock_rate
     wall_start = time.monotonic()
-    last_drive = None
-    last_stamp = None
+    last_drive_ns = None
+    last_stamp_ns = None
     tick = 0
-    while not rospy.is_shutdown():
+    while not node.is_shutdown():
         if own_clock:
-            stamp = t_sim + rospy.Duration(0, tick * tick_ns) if tick else t_sim
-            clock_pub.publish(Clock(clock=stamp))
+            stamp_ns = start_ns + tick * tick_ns
+            node.publish_clock(stamp_ns)
         else:
-            stamp = now()
-            if last_stamp is not None and stamp <= last_stamp:
+            stamp_ns = node.now_ns()
+            if last_stamp_ns is not None and stamp_ns <= last_stamp_ns:
                 time.sleep(0.001)  # the external clock has not moved: publish nothing twice
                 continue
-        last_stamp = stamp
+        last_stamp_ns = stamp_ns
         if tf_every and tick % tf_every == 0:
-            if last_drive is not None:
-                robot.drive((stamp - last_drive).to_sec())
-            last_drive = stamp
+            if last_drive_ns is not None:
+                robot.drive((stamp_ns - last_drive_ns) / NS_PER_S)
+            last_drive_ns = stamp_ns
             x, y, yaw = robot.odom_pose()
-            q = sim.yaw_quaternion(yaw)
-            tf_pub.publish(TFMessage([_transform(p["odom_frame"], p["base_frame"], stamp, x, y, 0.0, q)]))
-            odom = Odometry()
-            odom.header.frame_id, odom.header.stamp, odom.child_frame_id = p["odom_frame"], stamp, p["base_frame"]
-            odom.pose.pose.position.x, odom.pose.pose.position.y = x, y
-            (odom.pose.pose.orientation.x, odom.pose.pose.orientation.y, odom.pose.pose.orientation.z,
-             odom.pose.pose.orientation.w) = q
-            odom.twist.twist.linear.x, odom.twist.twist.angular.z = robot.v, robot.w
-            odom_pub.publish(odom)
+            node.publish_odometry(p["odom_frame"], p["base_frame"], stamp_ns, x, y, sim.yaw_quaternion(yaw),
+                                  robot.v, robot.w)
         if scan_every and tick % scan_every == 0:
-            laser = robot.laser
-            scan = numpy_msg(LaserScan)()
-            scan.header.frame_id, scan.header.stamp = p["laser_frame"], stamp
-            scan.angle_min, scan.angle_max = laser.angle_min, laser.angle_max
-            scan.angle_increment = laser.angle_increment
-            scan.time_increment = 0.0
-            scan.scan_time = scan_every / clock_rate
-            scan.range_min, scan.range_max = laser.range_min, laser.range_max
-            scan.ranges = robot.scan()
-            scan.intensities = np.zeros(0, dtype=np.float32)
-            scan_pub.publish(scan)
+            node.publish_scan(p["laser_frame"], stamp_ns, robot.laser, scan_every / clock_rate, robot.scan())
         if cloud_every and tick % cloud_every == 0:
-            cloud_pub.publish(cloud_message(robot.cloud(), p["optical_frame"], stamp))
+            node.publish_cloud(p["optical_frame"], stamp_ns, robot.cloud())
         tick += 1
         # pace on the wall clock (with our own clock, sleeping in ROS time would wait for ourselves)
         delay = wall_start + tick * wall_period - time.monotonic()
@@ -339,6 +258,25 @@ def main(argv=None):
         elif delay < -0.5:
             wall_start = time.monotonic() - tick * wall_period  # fell behind: do not race to catch up
     return 0
+
+
+def main(argv=None):
+    from ..ros.rig_io import SimRobotNode
+
+    node = SimRobotNode("sim_robot", list(sys.argv if argv is None else argv))
+    params = node.private_params(list(DEFAULTS) + list(EXTRA_PARAMS))
+    map_file = params.get("map_file")
+    if not map_file:
+        node.logfatal("sim_robot: the parameter ~map_file (a map_server YAML) is required")
+        return 2
+    try:
+        robot = SimRobot(params, load_map(map_file))
+    except (MapFormatError, ValueError) as exc:
+        node.logfatal("sim_robot: %s" % exc)
+        return 1
+    if robot.driver is None:
+        node.logwarn("sim_robot: no ~waypoints: the robot stands still")
+    return run(robot, node)
 
 
 if __name__ == "__main__":

@@ -6,6 +6,7 @@
     rosrun costmap_2d_py render --topic /move_base/local_costmap/costmap --out c.png  (live)
 
 North is up: row 0 of the grid (the origin row) is the bottom of the picture.
+A bag is read by ros/bag_io.py, a live topic by ros/grid_topic.py.
 """
 
 import argparse
@@ -15,6 +16,8 @@ import os
 import sys
 
 import numpy as np
+
+from ..map_io import load_map
 
 LEGEND = [
     (0, "free (0)"),
@@ -137,46 +140,8 @@ def load_npy(path):
 
 def load_map_yaml(path):
     """A map_server map (YAML + image) as the OccupancyGrid map_server would publish."""
-    from ..map_io import load_map
-
     grid = load_map(path)
     return grid.data, {"resolution": grid.resolution, "origin": [grid.origin_x, grid.origin_y, 0.0]}
-
-
-def grid_msg_to_array(msg):
-    data = np.asarray(msg.data, dtype=np.int8).reshape(msg.info.height, msg.info.width)
-    info = {
-        "resolution": float(msg.info.resolution),
-        "origin": [msg.info.origin.position.x, msg.info.origin.position.y, 0.0],
-    }
-    return data, info
-
-
-def load_from_bag(path, topic):
-    """The last full OccupancyGrid on `topic` with its updates applied."""
-    import rosbag
-
-    data = info = None
-    with rosbag.Bag(path) as bag:
-        for name, msg, _ in bag.read_messages(topics=[topic, topic + "_updates"]):
-            if name == topic:
-                data, info = grid_msg_to_array(msg)
-                data = data.copy()
-            elif data is not None:
-                patch = np.asarray(msg.data, dtype=np.int8).reshape(msg.height, msg.width)
-                data[msg.y:msg.y + msg.height, msg.x:msg.x + msg.width] = patch
-    if data is None:
-        raise ValueError("no nav_msgs/OccupancyGrid on %s in %s" % (topic, path))
-    return data, info
-
-
-def load_from_topic(topic, timeout):
-    import rospy
-    from nav_msgs.msg import OccupancyGrid
-
-    rospy.init_node("costmap_render", anonymous=True, disable_signals=True)
-    msg = rospy.wait_for_message(topic, OccupancyGrid, timeout=timeout)
-    return grid_msg_to_array(msg)
 
 
 def main(argv=None):
@@ -191,7 +156,9 @@ def main(argv=None):
     if args.source is None:
         if not args.topic:
             parser.error("give a source file or --topic")
-        data, info = load_from_topic(args.topic, args.timeout)
+        from ..ros.grid_topic import wait_for_grid
+
+        data, info = wait_for_grid(args.topic, args.timeout)
     elif args.source.endswith(".npy"):
         data, info = load_npy(args.source)
     elif args.source.endswith((".yaml", ".yml")):
@@ -199,7 +166,9 @@ def main(argv=None):
     elif args.source.endswith(".bag"):
         if not args.topic:
             parser.error("a bag needs --topic")
-        data, info = load_from_bag(args.source, args.topic)
+        from ..ros.bag_io import last_grid
+
+        data, info = last_grid(args.source, args.topic)
     else:
         parser.error("unknown source type: %s" % args.source)
     write_png(args.out, data, info, max_px=args.max_px)

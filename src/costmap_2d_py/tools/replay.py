@@ -11,6 +11,9 @@ first pose, then update cycles at the ticks T0 + k / update_frequency; before
 each tick every bag message stamped at or before it is delivered, tf first.
 
     rosrun costmap_2d_py replay --params P.yaml --bag B.bag --out DIR
+
+The schedule and the outputs are here; the host (tf2's buffer, the bus) is
+ros/replay_host.py and the bag reading ros/bag_io.py.
 """
 
 import argparse
@@ -22,66 +25,14 @@ import sys
 import numpy as np
 import yaml
 
-from .. import host as host_mod
-from ..host import InMemoryHost, ParamStore
+from ..host import ParamStore
+from ..ros.bag_io import read_bag_events
+from ..ros import costmap_2d_ros
+from ..ros.publisher import translate_costs
+from ..ros.replay_host import TF_TOPICS, ReplayHost
+from .render import write_png
 
-TF_TOPICS = ("/tf", "/tf_static")
 NS_PER_S = 10 ** 9
-
-
-# --------------------------------------------------------------------------
-# Transforms through tf2's own buffer
-
-
-def _to_time(stamp):
-    """Float seconds, or anything with secs and nsecs (genpy Time, host.Stamp) -> genpy Time."""
-    import genpy
-
-    if hasattr(stamp, "secs") and hasattr(stamp, "nsecs"):
-        return genpy.Time(stamp.secs, stamp.nsecs)
-    ns = int(round(float(stamp) * NS_PER_S))
-    return genpy.Time(ns // NS_PER_S, ns % NS_PER_S)
-
-
-class Tf2Transforms:
-    """A transform source over tf2_py.BufferCore (cache of `cache_time_s`)."""
-
-    def __init__(self, cache_time_s=10.0):
-        import genpy
-        import tf2_py
-
-        self._tf2 = tf2_py
-        self.buffer = tf2_py.BufferCore(genpy.Duration(cache_time_s))
-
-    def add_tf_message(self, msg, static=False, authority="replay"):
-        for ts in msg.transforms:
-            if static:
-                self.buffer.set_transform_static(ts, authority)
-            else:
-                self.buffer.set_transform(ts, authority)
-
-    def lookup_transform(self, target_frame, source_frame, stamp):
-        tf2 = self._tf2
-        try:
-            ts = self.buffer.lookup_transform_core(target_frame, source_frame, _to_time(stamp))
-        except tf2.LookupException as exc:
-            raise host_mod.LookupException(str(exc))
-        except tf2.ConnectivityException as exc:
-            raise host_mod.ConnectivityException(str(exc))
-        except tf2.ExtrapolationException as exc:
-            raise host_mod.ExtrapolationException(str(exc))
-        except tf2.TransformException as exc:
-            raise host_mod.TransformException(str(exc))
-        from .conversions import transform_from_msg
-
-        return transform_from_msg(ts)
-
-
-class ReplayHost(InMemoryHost):
-    """An InMemoryHost whose transforms come from a tf2 BufferCore."""
-
-    def __init__(self, namespace="/", params=None, cache_time_s=10.0, now=0.0):
-        super().__init__(namespace, params=params, transforms=Tf2Transforms(cache_time_s), now=now)
 
 
 # --------------------------------------------------------------------------
@@ -97,39 +48,6 @@ def load_params_yaml(path):
     if not isinstance(data, dict):
         raise ValueError("%s: the top level of a parameter file must be a mapping" % path)
     return data
-
-
-def read_bag_events(bag_path):
-    """Every message of a bag as (t_ns, topic, msg, latched), in record order.
-
-    Messages are deserialized into the installed message classes (not the
-    classes rosbag generates from the connection headers), so tf2 and the
-    layers see the same types as from a live topic; big arrays (grids, clouds)
-    come as numpy arrays through rospy.numpy_msg.
-    """
-    import roslib.message
-    import rosbag
-    from rospy.numpy_msg import numpy_msg
-
-    numpy_types = ("nav_msgs/OccupancyGrid", "sensor_msgs/PointCloud2", "map_msgs/OccupancyGridUpdate")
-    classes = {}
-    events = []
-    with rosbag.Bag(bag_path) as bag:
-        for topic, raw, t, header in bag.read_messages(raw=True, return_connection_header=True):
-            datatype, data, md5sum = raw[0], raw[1], raw[2]
-            latched = header.get("latching", b"0") in (b"1", "1")
-            cls = classes.get(datatype)
-            if cls is None:
-                cls = roslib.message.get_message_class(datatype)
-                if cls is None or cls._md5sum != md5sum:
-                    cls = raw[4]  # the class rosbag generated for this connection
-                elif datatype in numpy_types:
-                    cls = numpy_msg(cls)
-                classes[datatype] = cls
-            msg = cls()
-            msg.deserialize(data)
-            events.append((t.secs * NS_PER_S + t.nsecs, topic, msg, latched))
-    return events
 
 
 # --------------------------------------------------------------------------
@@ -164,34 +82,9 @@ class BagReplay:
         self.host.set_time(t_ns / 1e9)
 
     def _deliver(self, topic, msg, latched=False):
-        if topic in TF_TOPICS:
-            self.host.transforms.add_tf_message(msg, static=(topic == "/tf_static"))
-        else:
-            self.host.publish(topic, msg, latch=latched)
-
-    def _first_tf(self, t0_ns):
-        first = {}
-        for t_ns, topic, msg, _ in self.events:
-            if topic == "/tf":
-                for ts in msg.transforms:
-                    first.setdefault(ts.child_frame_id, ts)
-            if first and t_ns > t0_ns + NS_PER_S:
-                break
-        return list(first.values())
-
-    def _synth_tf(self, first_tf, t_ns):
-        import copy
-
-        import genpy
-
-        for ts in first_tf:
-            restamped = copy.deepcopy(ts)
-            restamped.header.stamp = genpy.Time(t_ns // NS_PER_S, t_ns % NS_PER_S)
-            self.host.transforms.buffer.set_transform(restamped, "replay")
+        self.host.deliver(topic, msg, latched)
 
     def run(self, progress=False):
-        from .costmap_2d_ros import Costmap2DROS
-
         events = self.events
         if not events:
             raise ValueError("the bag holds no messages")
@@ -209,12 +102,12 @@ class BagReplay:
                 pending.append(index)
             seen.add(topic)
 
-        first_tf = self._first_tf(t0_ns)
+        first_tf = self.host.first_transforms(self.events, t0_ns)
         jump_ns = t0_ns - 3 * self.cycle_ns
         start_ns = jump_ns - self.preroll_cycles * self.cycle_ns
         self._set_clock_ns(start_ns)
-        self._synth_tf(first_tf, start_ns)
-        self.costmap_ros = Costmap2DROS(self.costmap_name, self.host, wait_for_transform=False)
+        self.host.hold_transforms(first_tf, start_ns)
+        self.costmap_ros = costmap_2d_ros.Costmap2DROS(self.costmap_name, self.host, wait_for_transform=False)
 
         ticks = list(range(start_ns + self.cycle_ns, t0_ns, self.cycle_ns))
         n_end = int(math.ceil((t_last_ns - t0_ns) / float(self.cycle_ns)))
@@ -232,7 +125,7 @@ class BagReplay:
         next_event = 0
         for tick in ticks:
             if tick < t0_ns:
-                self._synth_tf(first_tf, tick)
+                self.host.hold_transforms(first_tf, tick)
             batch = []
             while next_event < len(pending) and events[pending[next_event]][0] <= tick:
                 batch.append(events[pending[next_event]])
@@ -261,8 +154,6 @@ class BagReplay:
 
 def occupancy_grid_data(costmap):
     """The master grid as the node publishes it: int8, shape (height, width)."""
-    from .publisher import translate_costs
-
     return translate_costs(costmap.char_map_view())
 
 
@@ -289,12 +180,7 @@ def write_outputs(out_dir, costmap, frame, stamp_ns):
     info = grid_info(costmap, frame, stamp_ns)
     with open(os.path.join(out_dir, "info.json"), "w") as handle:
         json.dump(info, handle, indent=1)
-    try:
-        from .render import write_png
-    except ImportError:
-        write_png = None
-    if write_png is not None:
-        write_png(os.path.join(out_dir, "costmap.png"), data, info)
+    write_png(os.path.join(out_dir, "costmap.png"), data, info)
     _write_map_server(out_dir, data, info)
     return data, info
 

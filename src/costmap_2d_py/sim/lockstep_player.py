@@ -37,34 +37,28 @@ queues in /proc/net/tcp are empty) and none of its threads is runnable
 callbacks have run; then a short floor (min_settle_s). Without a pid, a
 fixed settle of settle_s plus settle_s_per_mb per MB published.
 
-The library does not import rospy at import time (the unit tests use its
-pure parts without ROS); everything that talks to ROS imports it when run.
+The schedule, the settle and the bookkeeping are here; every word said to
+or heard from ROS goes through ros/lockstep_io.py's LockstepWire, and the
+bag is read by ros/bag_io.py. The pure parts import without a ROS master.
 """
 
 import argparse
-import io
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 import threading
 import time
-import warnings
 
 import numpy as np
 import yaml
+
 
 NS_PER_S = 10 ** 9
 TF_TOPICS = ("/tf", "/tf_static")
 DEFAULT_NODE_NAME = "/costmap_node"
 DEFAULT_COSTMAP = "costmap"
-OCCUPANCY_GRID = "nav_msgs/OccupancyGrid"
-OCCUPANCY_GRID_UPDATE = "map_msgs/OccupancyGridUpdate"
-POLYGON_STAMPED = "geometry_msgs/PolygonStamped"
-# the voxel grid message of this package; costmap_2d's has the same fields and md5
-VOXEL_GRID_TYPES = ("costmap_2d_py/VoxelGrid", "costmap_2d/VoxelGrid")
 # thread states of /proc/<pid>/task/<tid>/stat that mean "has work to do"
 _BUSY_STATES = ("R", "D")
 
@@ -100,25 +94,11 @@ class BagEvent:
                                                     ", latched" if self.latched else "")
 
 
-def _text(value):
-    return value.decode("utf-8", "replace") if isinstance(value, bytes) else str(value)
-
-
 def read_bag(path):
-    """Every message of a bag as BagEvents sorted by bag time (stable: equal
-    stamps keep their record order)."""
-    import rosbag
+    """Every message of a bag as BagEvents sorted by bag time (equal stamps in record order)."""
+    from ..ros.bag_io import read_raw_records
 
-    events = []
-    with rosbag.Bag(path) as bag:
-        for item in bag.read_messages(raw=True, return_connection_header=True):
-            datatype, data, md5sum = item.message[0], item.message[1], item.message[2]
-            header = {_text(k): _text(v) for k, v in (item.connection_header or {}).items()}
-            definition = header.get("message_definition") or getattr(item.message[4], "_full_text", "")
-            events.append(BagEvent(item.timestamp.to_nsec(), item.topic, datatype, md5sum, bytes(data),
-                                   definition, header.get("latching", "0") == "1"))
-    events.sort(key=lambda e: e.t_ns)
-    return events
+    return [BagEvent(*record) for record in read_raw_records(path)]
 
 
 def split_latched(events):
@@ -388,84 +368,8 @@ class NodeProcess:
         return "\n".join(text.splitlines()[-lines:])
 
 
-def node_pid_from_master(node_name):
-    """The pid of a running node through its XML-RPC getPid, if it runs on
-    this machine (its API host is a loopback or local address); else None."""
-    import xmlrpc.client
-    from urllib.parse import urlparse
-
-    import rosgraph
-
-    try:
-        uri = rosgraph.Master("/lockstep_player_probe").lookupNode(node_name)
-        host = urlparse(uri).hostname or ""
-        local = {"localhost", socket.gethostname(), socket.getfqdn()}
-        if not (host.startswith("127.") or host == "::1" or host in local):
-            return None
-        code, _msg, pid = xmlrpc.client.ServerProxy(uri).getPid("/lockstep_player_probe")
-        return int(pid) if code == 1 and os.path.isdir("/proc/%d" % int(pid)) else None
-    except Exception:  # no such node, unreachable: the player falls back to fixed settles
-        return None
-
-
-# --------------------------------------------------------------------------
-# Messages on the wire
-
-
-def _raw_message_class(type_name, md5sum, definition):
-    """A genpy message class that sends bytes as they are (a recorded message)."""
-    import genpy
-
-    class RawMessage(genpy.Message):
-        __slots__ = ["_buff"]
-        _type = type_name
-        _md5sum = md5sum
-        _full_text = definition
-        _has_header = False  # rospy must not rewrite header.seq inside the bytes
-
-        def __init__(self, buff=b""):
-            self._buff = buff
-
-        def serialize(self, buff):
-            buff.write(self._buff)
-
-        def deserialize(self, data):
-            self._buff = data
-            return self
-
-    RawMessage.__name__ = "Raw_" + type_name.replace("/", "_")
-    return RawMessage
-
-
-def _message_class(type_name, md5sum=None):
-    """The installed class of `type_name` (numpy_msg for the grids), or of a
-    type with the same fields (the voxel grid of costmap_2d or of this
-    package); None when none is installed with that md5sum."""
-    from roslib.message import get_message_class
-    from rospy.numpy_msg import numpy_msg
-
-    candidates = [type_name]
-    if type_name in VOXEL_GRID_TYPES:
-        candidates += [t for t in VOXEL_GRID_TYPES if t != type_name]
-    for candidate in candidates:
-        try:
-            cls = get_message_class(candidate)
-        except Exception:
-            cls = None
-        if cls is not None and (md5sum is None or md5sum == "*" or cls._md5sum == md5sum):
-            if candidate in (OCCUPANCY_GRID, OCCUPANCY_GRID_UPDATE) or candidate in VOXEL_GRID_TYPES:
-                return numpy_msg(cls)
-            return cls
-    return None
-
-
-def stamp_ns(stamp):
-    return int(stamp.secs) * NS_PER_S + int(stamp.nsecs)
-
-
-class _Outputs:
-    """The node's outputs as they arrive (rospy.AnyMsg subscriptions, decoded
-    here so that the connection header's type and md5sum are seen)."""
+class Outputs:
+    """The node's outputs as they arrive, decoded by the wire (ros.lockstep_io)."""
 
     def __init__(self):
         self.cond = threading.Condition()
@@ -478,68 +382,38 @@ class _Outputs:
         self.headers = {}  # topic -> (type, md5sum) of the first message
         self.errors = []
 
-    def _decode(self, topic, raw):
-        header = getattr(raw, "_connection_header", None) or {}
-        type_name, md5sum = header.get("type", ""), header.get("md5sum", "")
+    def note_header(self, topic, type_name, md5sum):
         with self.cond:
             self.headers.setdefault(topic, (type_name, md5sum))
-        cls = _message_class(type_name, md5sum)
-        if cls is None:
-            with self.cond:
-                self.errors.append("%s: no message class for %s (md5 %s)" % (topic, type_name, md5sum))
-                self.cond.notify_all()
-            return None
-        msg = cls()
-        msg.deserialize(raw._buff)
-        return msg
 
-    def on_footprint(self, topic):
-        def callback(raw):
-            msg = self._decode(topic, raw)
-            if msg is None:
-                return
-            points = np.array([(p.x, p.y, p.z) for p in msg.polygon.points], dtype=np.float32).reshape(-1, 3)
-            with self.cond:
-                stamp = stamp_ns(msg.header.stamp)
-                self.footprints.append((stamp, msg.header.frame_id, points))
-                self.footprint_stamps.add(stamp)
-                self.cond.notify_all()
-        return callback
+    def note_error(self, text):
+        with self.cond:
+            self.errors.append(text)
+            self.cond.notify_all()
 
-    def on_grid(self, topic):
-        def callback(raw):
-            if self._decode(topic, raw) is not None:
-                with self.cond:
-                    self.grid_count += 1
-                    self.cond.notify_all()
-        return callback
+    def add_footprint(self, stamp, frame, points):
+        with self.cond:
+            self.footprints.append((stamp, frame, points))
+            self.footprint_stamps.add(stamp)
+            self.cond.notify_all()
 
-    def on_update(self, topic):
-        def callback(raw):
-            msg = self._decode(topic, raw)
-            if msg is not None:
-                with self.cond:
-                    self.update_count += 1
-                    self.last_update_stamp_ns = stamp_ns(msg.header.stamp)
-                    self.cond.notify_all()
-        return callback
+    def add_grid(self):
+        with self.cond:
+            self.grid_count += 1
+            self.cond.notify_all()
 
-    def on_voxel(self, topic):
-        def callback(raw):
-            msg = self._decode(topic, raw)
-            if msg is None:
-                return
-            voxel = {
-                "stamp_ns": stamp_ns(msg.header.stamp), "frame": msg.header.frame_id,
-                "data": np.asarray(msg.data, dtype=np.uint32).reshape(int(msg.size_y), int(msg.size_x)).copy(),
-                "origin": np.array([msg.origin.x, msg.origin.y, msg.origin.z], dtype=np.float32),
-                "resolutions": np.array([msg.resolutions.x, msg.resolutions.y, msg.resolutions.z]),
-                "size": np.array([msg.size_x, msg.size_y, msg.size_z], dtype=np.int64),
-            }
-            with self.cond:
-                self.voxels.setdefault(topic, []).append(voxel)
-                self.cond.notify_all()
-        return callback
+    def add_update(self, stamp):
+        with self.cond:
+            self.update_count += 1
+            self.last_update_stamp_ns = stamp
+            self.cond.notify_all()
+
+    def add_voxel(self, topic, voxel):
+        """voxel: {"stamp_ns", "frame", "data" uint32 (size_y, size_x), "origin",
+        "resolutions", "size"}."""
+        with self.cond:
+            self.voxels.setdefault(topic, []).append(voxel)
+            self.cond.notify_all()
 
     def wait(self, predicate, timeout_s):
         """Wait until predicate() (called under the lock) holds; its last value."""
@@ -610,7 +484,7 @@ def write_result(result, out_dir):
 
 class LockstepPlayer:
     """Plays `case` (a Case) to the node `case.node_name` on the master this
-    process is connected to (rospy.init_node must have run).
+    process is connected to (ros.lockstep_io.init_node must have run).
 
     node_pids: a callable returning the node's pids (for the settle events),
         or None to look the node up through the master once it runs.
@@ -639,10 +513,8 @@ class LockstepPlayer:
         self.settle_s_per_mb = settle_s_per_mb
         self.final_timeout_s = final_timeout_s
         self._log = log or (lambda text: None)
-        self.outputs = _Outputs()
-        self._pubs = {}
-        self._classes = {}
-        self._subs = {}
+        self.outputs = Outputs()
+        self.wire = None
         self._pids = None
         self._first_tf = None
         self.master_types = {}
@@ -652,119 +524,42 @@ class LockstepPlayer:
     def open(self):
         """Publishers of /clock and of every bag topic (latched ones latched, their
         first message sent now) and subscribers of the node's outputs."""
-        import rospy
-        from rosgraph_msgs.msg import Clock
+        from ..ros.lockstep_io import LockstepWire
 
-        with warnings.catch_warnings():
-            # queue_size=None: publish() writes to the sockets before it returns, so
-            # a tick's inputs are on the wire before its /clock (rospy warns about it)
-            warnings.simplefilter("ignore")
-            self._clock_pub = rospy.Publisher("/clock", Clock, queue_size=None)
-            latched = {}
-            for event in self.case.events:
-                latched.setdefault(event.topic, event.latched)
-                if event.topic not in self._pubs:
-                    cls = _raw_message_class(event.datatype, event.md5sum, event.definition)
-                    self._classes[event.topic] = cls
-                    self._pubs[event.topic] = rospy.Publisher(event.topic, cls, queue_size=None,
-                                                              latch=latched[event.topic])
+        self.wire = LockstepWire(self.node_name)
+        self.wire.open(self.case.events)
         first, self._pending = split_latched(self.case.events)
         for event in first:
-            self._publish(event)
+            self.wire.publish(event)
         out = self.outputs
-        self._subscribe(self.ns + "/footprint", out.on_footprint)
-        self._subscribe(self.ns + "/costmap", out.on_grid)
-        self._subscribe(self.ns + "/costmap_updates", out.on_update)
+        self.wire.subscribe(self.ns + "/footprint", "footprint", out)
+        self.wire.subscribe(self.ns + "/costmap", "grid", out)
+        self.wire.subscribe(self.ns + "/costmap_updates", "update", out)
         for topic in self.case.voxel_topics:
-            self._subscribe(topic, out.on_voxel)
-
-    def _subscribe(self, topic, factory):
-        import rospy
-
-        if topic not in self._subs:
-            self._subs[topic] = rospy.Subscriber(topic, rospy.AnyMsg, factory(topic), queue_size=None,
-                                                 buff_size=1 << 24)
+            self.wire.subscribe(topic, "voxel", out)
 
     def close(self):
-        for handle in list(self._subs.values()) + list(self._pubs.values()):
-            try:
-                handle.unregister()
-            except Exception:
-                pass
-        self._subs, self._pubs = {}, {}
-        clock_pub = getattr(self, "_clock_pub", None)
-        if clock_pub is not None:
-            clock_pub.unregister()
-            self._clock_pub = None
-
-    # -- wire helpers -------------------------------------------------------------
-    def _publish(self, event):
-        self._pubs[event.topic].publish(self._classes[event.topic](event.data))
-
-    def _set_clock(self, t_ns):
-        import rospy
-        from rosgraph_msgs.msg import Clock
-
-        self._clock_pub.publish(Clock(clock=rospy.Time(t_ns // NS_PER_S, t_ns % NS_PER_S)))
-
-    def _first_transforms(self):
-        """The first /tf transform of every child frame (TransformStamped list)."""
-        from tf2_msgs.msg import TFMessage
-
-        first = {}
-        for event in self.case.events:
-            if first and event.t_ns > self.case.t0_ns + NS_PER_S:
-                break  # every frame of the tree has shown up by then
-            if event.topic == "/tf":
-                msg = TFMessage()
-                msg.deserialize(event.data)
-                for ts in msg.transforms:
-                    first.setdefault(ts.child_frame_id, ts)
-        return list(first.values())
+        if self.wire is not None:
+            self.wire.close()
+            self.wire = None
 
     def _publish_restamped_tf(self, t_ns):
-        import rospy
-        from tf2_msgs.msg import TFMessage
-
         if self._first_tf is None:
-            self._first_tf = self._first_transforms()
-        if not self._first_tf or "/tf" not in self._pubs:
-            return
-        for ts in self._first_tf:
-            ts.header.stamp = rospy.Time(t_ns // NS_PER_S, t_ns % NS_PER_S)
-        buff = io.BytesIO()
-        TFMessage(transforms=self._first_tf).serialize(buff)
-        self._pubs["/tf"].publish(self._classes["/tf"](buff.getvalue()))
+            self._first_tf = self.wire.first_transforms(self.case.events, self.case.t0_ns)
+        self.wire.publish_restamped(self._first_tf, t_ns)
 
     def _check_alive(self, when):
         if self._node_alive is not None and not self._node_alive():
             raise PlayError("the node exited %s" % when)
 
     # -- the settle --------------------------------------------------------------
-    def _connection_ports(self, topics):
-        """(node-side port, our port) of every connection from our publishers
-        of `topics` to the node."""
-        pairs = []
-        for topic in topics:
-            pub = self._pubs.get(topic) if topic != "/clock" else self._clock_pub
-            impl = getattr(pub, "impl", None)
-            for conn in list(getattr(impl, "connections", None) or []):
-                if getattr(conn, "endpoint_id", None) != self.node_name:
-                    continue
-                sock = getattr(conn, "socket", None)
-                try:
-                    pairs.append((sock.getpeername()[1], sock.getsockname()[1]))
-                except (AttributeError, OSError):
-                    pass
-        return pairs
-
     def _wait_settled(self, topics, nbytes):
         """After publishing to `topics`: wait until the node has read it all and
         is idle (see the module text); the fixed settle when it cannot be watched."""
         if not self._pids:
             time.sleep(self.settle_s + self.settle_s_per_mb * nbytes / 1e6)
             return True
-        pairs = self._connection_ports(topics)
+        pairs = self.wire.connection_ports(topics)
         deadline = time.monotonic() + self.idle_timeout_s
         streak = 0
         while True:
@@ -800,37 +595,22 @@ class LockstepPlayer:
         result.stats = dict(self.stats)
         return result
 
-    def _node_state(self):
-        """(topics the node subscribes to, topics it publishes with their types)."""
-        import rosgraph
-
-        master = rosgraph.Master("/lockstep_player_probe")
-        publishers, subscribers, _ = master.getSystemState()
-        subscribed = set(t for t, nodes in subscribers if self.node_name in nodes)
-        published = set(t for t, nodes in publishers if self.node_name in nodes)
-        types = dict(master.getTopicTypes())
-        return subscribed, {t: types.get(t, "") for t in published}
-
-    def _connected_to_node(self, pub):
-        impl = getattr(pub, "impl", None)
-        return any(getattr(c, "endpoint_id", None) == self.node_name
-                   for c in list(getattr(impl, "connections", None) or []))
-
     def _ready(self):
         """None when the node is ready to play, else what it still lacks."""
-        subscribed, published = self._node_state()
+        wire = self.wire
+        subscribed, published = wire.node_state()
         self.master_types = published
-        inputs = [t for t in sorted(subscribed) if t in self._pubs]
-        missing = [t for t in inputs if not self._connected_to_node(self._pubs[t])]
-        if not self._connected_to_node(self._clock_pub):
+        inputs = [t for t in sorted(subscribed) if wire.publishes(t)]
+        missing = [t for t in inputs if not wire.connected_to_node(t)]
+        if not wire.connected_to_node("/clock"):
             missing.append("/clock")
         for topic in published:
-            if topic.endswith("/voxel_grid") and topic not in self._subs:
-                self._subscribe(topic, self.outputs.on_voxel)  # a voxel layer not found in the params
-        for topic, sub in sorted(self._subs.items()):
+            if topic.endswith("/voxel_grid"):
+                wire.subscribe(topic, "voxel", self.outputs)  # a voxel layer not found in the params
+        for topic in wire.subscribed():
             if topic not in published:
                 missing.append("%s (not advertised yet)" % topic)
-            elif sub.get_num_connections() < 1:
+            elif not wire.subscriber_connected(topic):
                 missing.append("%s (our subscriber)" % topic)
         self.stats["node_inputs"] = inputs
         return missing or None
@@ -851,7 +631,7 @@ class LockstepPlayer:
             self._check_alive("during start-up")
             if k % 5 == 0:
                 self._publish_restamped_tf(clock)
-            self._set_clock(clock)
+            self.wire.set_clock(clock)
             time.sleep(self.step_s)
             clock += step_ns
             k += 1
@@ -875,6 +655,8 @@ class LockstepPlayer:
             if self._pids is None:
                 self._pids = self._node_pids() if self._node_pids else None
                 if not self._pids:
+                    from ..ros.lockstep_io import node_pid_from_master
+
                     pid = node_pid_from_master(self.node_name)
                     self._pids = [pid] if pid else None
             self.stats["settle"] = "events (node pids %s)" % self._pids if self._pids else "fixed"
@@ -894,16 +676,16 @@ class LockstepPlayer:
                 self._wait_settled(["/tf"], 0)
             if tf_part:
                 for event in tf_part:
-                    self._publish(event)
+                    self.wire.publish(event)
                 self._wait_settled(sorted(set(e.topic for e in tf_part)), sum(len(e.data) for e in tf_part))
             if rest:
                 for event in rest:
-                    self._publish(event)
+                    self.wire.publish(event)
                 self._wait_settled(sorted(set(e.topic for e in rest)), sum(len(e.data) for e in rest))
             if not tf_part and not rest and tick >= case.t0_ns:
                 self._wait_settled([], 0)  # the last tick's cycle must be over before the clock moves
             sent = time.monotonic()
-            self._set_clock(tick)
+            self.wire.set_clock(tick)
             if not out.wait(lambda: tick in out.footprint_stamps, self.tick_timeout_s):
                 self._check_alive("during playback (tick %.3f)" % (tick / 1e9))
                 raise PlayError("no footprint stamped %.3f within %.0f s of setting the clock to it"
@@ -914,50 +696,25 @@ class LockstepPlayer:
                                              "max": round(float(np.max(latencies)), 4)}
 
     def _collect(self):
-        import rospy
-
         out = self.outputs
         last_tick = self.case.ticks[-1]
         result = PlayResult()
-        for topic in sorted(t for t in self._subs if t.endswith("/voxel_grid")):
+        for topic in [t for t in self.wire.subscribed() if t.endswith("/voxel_grid")]:
             # the voxel grid goes out during the cycle, on a connection of its own
             out.wait(lambda: any(v["stamp_ns"] == last_tick for v in out.voxels.get(topic, [])), 10.0)
         self._wait_settled([], 0)
         # a new subscriber of the costmap topic gets the full grid
         topic = self.ns + "/costmap"
-        self._subs.pop(topic).unregister()
-        box = {}
-        got = threading.Event()
-
-        def on_fresh_grid(raw):
-            if got.is_set():
-                return
-            header = getattr(raw, "_connection_header", None) or {}
-            box["header"] = (header.get("type", ""), header.get("md5sum", ""))
-            cls = _message_class(box["header"][0], box["header"][1])
-            if cls is not None:
-                msg = cls()
-                msg.deserialize(raw._buff)
-                box["msg"] = msg
-            got.set()
-
-        self._subs[topic] = rospy.Subscriber(topic, rospy.AnyMsg, on_fresh_grid, queue_size=None,
-                                             buff_size=1 << 26)
-        if not got.wait(self.final_timeout_s):
+        try:
+            fresh = self.wire.fresh_grid(topic, self.final_timeout_s)
+        except ValueError as error:
+            raise PlayError(str(error))
+        if fresh is None:
             raise PlayError("a new subscriber of %s got no grid within %.0f s" % (topic, self.final_timeout_s))
-        if "msg" not in box:
-            raise PlayError("%s: cannot decode the grid (type %s, md5 %s)" % (topic, box["header"][0],
-                                                                               box["header"][1]))
-        grid = box["msg"]
-        info = grid.info
-        result.grid = np.asarray(grid.data, dtype=np.int8).reshape(int(info.height), int(info.width)).copy()
-        result.info = {"resolution": float(info.resolution),
-                       "origin": [info.origin.position.x, info.origin.position.y, info.origin.position.z],
-                       "width": int(info.width), "height": int(info.height), "frame": grid.header.frame_id,
-                       "stamp_ns": stamp_ns(grid.header.stamp)}
+        result.grid, result.info, header = fresh
         with out.cond:
             result.headers = dict(out.headers)
-            result.headers[topic + " (new subscriber)"] = box["header"]
+            result.headers[topic + " (new subscriber)"] = header
             if out.footprints:
                 stamp, frame, points = out.footprints[-1]
                 result.footprint = {"stamp_ns": stamp, "frame": frame, "points": points}
@@ -976,47 +733,32 @@ class LockstepPlayer:
 def play_case(case_dir, node_cmd, log_path=None, env=None, log=None, **player_options):
     """Set the case's parameters, start `node_cmd` (a list, or a string for
     bash), play the case to it, stop it, delete the parameters; a PlayResult
-    (stats["node_log"] names the node's output file). rospy.init_node must
-    have run. PlayError carries the node's last log lines."""
-    import rospy
+    (stats["node_log"] names the node's output file). The player's node must
+    run (ros.lockstep_io.init_node). PlayError carries the node's last log lines."""
+    from ..ros.lockstep_io import CaseParameters
 
     case = Case(case_dir)
-    keys = ["/" + key.strip("/") for key in case.params]
-    had_sim_time = rospy.has_param("/use_sim_time")
-    old_sim_time = rospy.get_param("/use_sim_time", None)
-    for key in keys:
-        if rospy.has_param(key):
-            rospy.delete_param(key)
-    rospy.set_param("/use_sim_time", True)
-    for key, value in case.params.items():
-        rospy.set_param("/" + key.strip("/"), value)
     player = LockstepPlayer(case, log=log, **player_options)
     node = None
     started = time.monotonic()
-    try:
-        player.open()
-        node = NodeProcess(node_cmd, env=env, log_path=log_path)
-        player._node_pids = node.pids
-        player._node_alive = node.alive
+    with CaseParameters(case.params):
         try:
-            result = player.run()
-        except PlayError as error:
-            tail = node.log_tail()
-            raise PlayError("%s: %s%s" % (case.name, error, ("\n--- node output (last lines) ---\n" + tail)
-                                          if tail else ""))
-    finally:
-        player.close()
-        stopping = time.monotonic()
-        if node is not None:
-            node.stop()
-        stop_s = time.monotonic() - stopping
-        for key in keys:
-            if rospy.has_param(key):
-                rospy.delete_param(key)
-        if had_sim_time:
-            rospy.set_param("/use_sim_time", old_sim_time)
-        elif rospy.has_param("/use_sim_time"):
-            rospy.delete_param("/use_sim_time")
+            player.open()
+            node = NodeProcess(node_cmd, env=env, log_path=log_path)
+            player._node_pids = node.pids
+            player._node_alive = node.alive
+            try:
+                result = player.run()
+            except PlayError as error:
+                tail = node.log_tail()
+                raise PlayError("%s: %s%s" % (case.name, error, ("\n--- node output (last lines) ---\n" + tail)
+                                              if tail else ""))
+        finally:
+            player.close()
+            stopping = time.monotonic()
+            if node is not None:
+                node.stop()
+            stop_s = time.monotonic() - stopping
     result.stats["node_log"] = log_path
     result.stats["node_rc"] = node.popen.returncode
     result.stats["node_stop_s"] = round(stop_s, 3)
@@ -1063,11 +805,10 @@ def main(argv=None):
     parser.add_argument("--tick-timeout", type=float, default=60.0, help="s to wait for a tick's footprint")
     parser.add_argument("--settle-ms", type=float, default=40.0, help="fixed settle when the node cannot be watched")
     parser.add_argument("--min-settle-ms", type=float, default=2.0, help="settle after the node went idle")
-    args = parser.parse_args([a for a in (sys.argv[1:] if argv is None else argv) if ":=" not in a])
+    from ..ros import lockstep_io
 
-    import rospy
-
-    rospy.init_node("lockstep_player", disable_signals=True)
+    args = parser.parse_args(lockstep_io.own_arguments(sys.argv if argv is None else ["lockstep_player"] + argv)[1:])
+    lockstep_io.init_node("lockstep_player")
 
     def log(text):
         print("[lockstep_player] %s" % text, flush=True)
@@ -1080,17 +821,18 @@ def main(argv=None):
             result = play_case(args.case, args.node_cmd, log_path=os.path.join(args.out, "node.log"), **options)
         else:
             case = Case(args.case, node_name=args.node_name)
-            rospy.set_param("/use_sim_time", True)
             pids = [args.node_pid] if args.node_pid else None
             player = LockstepPlayer(case, node_pids=(lambda: pids) if pids else None, **options)
-            try:
-                player.open()
-                result = player.run()
-            finally:
-                player.close()
+            # the node's parameters are loaded already: only /use_sim_time is set (and restored)
+            with lockstep_io.CaseParameters(case.params, set_tree=False):
+                try:
+                    player.open()
+                    result = player.run()
+                finally:
+                    player.close()
     except PlayError as error:
         log("FAILED: %s" % error)
-        rospy.signal_shutdown("failed")
+        lockstep_io.shutdown("failed")
         return 2
     write_result(result, args.out)
     log("%s: %dx%d grid in %s, %d ticks -> %s" % (os.path.basename(os.path.abspath(args.case)), result.info["width"],
@@ -1098,7 +840,7 @@ def main(argv=None):
                                                 result.stats["ticks"], args.out))
     for line in compare_with_golden(result, load_golden(args.case)):
         log(line)
-    rospy.signal_shutdown("done")
+    lockstep_io.shutdown("done")
     return 0
 
 

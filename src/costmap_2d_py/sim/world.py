@@ -1,19 +1,19 @@
 """The simulated robot's world, sensors and driver (no ROS): a height grid from a map, a laser, a depth camera, pure pursuit.
 
-Used by ros/sim_robot.py (the demo's robot) and by tests. Frames follow
+Used by sim/robot.py (the demo's robot), bench/soak.py and tests. Frames follow
 ROS conventions: a laser scans in its x-y plane, counter-clockwise from
 angle_min; a depth camera's optical frame has z forward, x right, y down.
 All lengths are metres, angles radians; poses in the world are (x, y, z)
 positions and 3 x 3 rotation matrices (p_world = R @ p_sensor + t).
 
-The ray casting itself is kernels/sim.py.
+The ray casting itself is sim/raycast.py.
 """
 
 import math
 
 import numpy as np
 
-from costmap_2d_py.kernels import sim as _kernels
+from . import raycast as _kernels
 
 
 def rotation_rpy(roll, pitch, yaw):
