@@ -44,7 +44,6 @@ APT_PACKAGES := \
 	python3-sensor-msgs ros-sensor-msgs \
 	python3-nav-msgs ros-nav-msgs \
 	python3-map-msgs ros-map-msgs \
-	python3-laser-geometry \
 	python3-dynamic-reconfigure libdynamic-reconfigure-config-init-mutex-dev \
 	python3-numpy python3-numba python3-yaml python3-pil python3-tqdm \
 	python3-visualization-msgs ros-visualization-msgs \

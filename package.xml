@@ -22,7 +22,6 @@
   <depend>sensor_msgs</depend>
   <depend>nav_msgs</depend>
   <depend>map_msgs</depend>
-  <depend>laser_geometry</depend>
   <depend>dynamic_reconfigure</depend>
 
   <build_depend>message_generation</build_depend>

@@ -55,6 +55,24 @@ def _emit(log, level, text):
 # Geometry
 
 
+def distance_to_line(px, py, x0, y0, x1, y1):
+    """Distance from the point(s) (px, py) to the segment(s) (x0, y0)-(x1, y1),
+    metres, element-wise over numpy arrays (costmap_math's distanceToLine, in
+    its order of operations and with libm's hypot). A zero-length segment
+    gives NaN (0 / 0), as in the reference."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = px - x0
+        b = py - y0
+        c = x1 - x0
+        d = y1 - y0
+        dot = a * c + b * d
+        len_sq = c * c + d * d
+        param = np.true_divide(dot, len_sq)
+        xx = np.where(param < 0, x0, np.where(param > 1, x1, x0 + param * c))
+        yy = np.where(param < 0, y0, np.where(param > 1, y1, y0 + param * d))
+        return np.hypot(px - xx, py - yy)
+
+
 def calculate_min_and_max_distances(footprint):
     """(min_dist, max_dist) from the robot centre to the footprint, metres.
 
@@ -68,20 +86,8 @@ def calculate_min_and_max_distances(footprint):
         return _DBL_MAX, 0.0
     x0 = pts[:, 0]
     y0 = pts[:, 1]
-    x1 = np.roll(x0, -1)
-    y1 = np.roll(y0, -1)
     vertex_dist = np.hypot(x0 - 0.0, y0 - 0.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        a = 0.0 - x0
-        b = 0.0 - y0
-        c = x1 - x0
-        d = y1 - y0
-        dot = a * c + b * d
-        len_sq = c * c + d * d
-        param = dot / len_sq
-        xx = np.where(param < 0, x0, np.where(param > 1, x1, x0 + param * c))
-        yy = np.where(param < 0, y0, np.where(param > 1, y1, y0 + param * d))
-        edge_dist = np.hypot(xx - 0.0, yy - 0.0)
+    edge_dist = distance_to_line(0.0, 0.0, x0, y0, np.roll(x0, -1), np.roll(y0, -1))
     both = np.concatenate([vertex_dist, edge_dist])
     min_dist = float(np.fmin.reduce(both, initial=_DBL_MAX))
     max_dist = float(np.fmax.reduce(both, initial=0.0))

@@ -16,7 +16,6 @@ sub-namespace (a layer gets `<costmap>/<layer name>`).
 import copy
 import math
 import threading
-import time as _time
 
 import numpy as np
 
@@ -643,7 +642,3 @@ class InMemoryHost(Host):
 
     def messages(self, level=None):
         return [t for lvl, t in self.logs if level is None or lvl == level]
-
-
-def wall_time():
-    return _time.time()

@@ -208,6 +208,27 @@ def test_make_footprint_from_xmlrpc():
 # geometry
 
 
+def test_distance_to_line():
+    # foot of the perpendicular inside the segment
+    assert fp.distance_to_line(0.5, 2.0, 0.0, 0.0, 1.0, 0.0) == 2.0
+    # beyond either end: distance to that end
+    assert fp.distance_to_line(-3.0, 4.0, 0.0, 0.0, 1.0, 0.0) == 5.0
+    assert fp.distance_to_line(4.0, 4.0, 0.0, 0.0, 1.0, 0.0) == 5.0
+    # a zero-length segment divides 0 by 0, like the C++
+    assert math.isnan(fp.distance_to_line(1.0, 1.0, 2.0, 2.0, 2.0, 2.0))
+    # diagonal segment, point at the origin
+    assert fp.distance_to_line(0.0, 0.0, 1.0, -1.0, 1.0, 1.0) == 1.0
+    # element-wise over arrays, each the libm hypot of the scalar formula
+    rng = np.random.default_rng(4)
+    px, py, x0, y0, x1, y1 = rng.normal(size=(6, 500)) * 100
+    d = fp.distance_to_line(px, py, x0, y0, x1, y1)
+    for k in range(500):
+        c, e = x1[k] - x0[k], y1[k] - y0[k]
+        t = ((px[k] - x0[k]) * c + (py[k] - y0[k]) * e) / (c * c + e * e)
+        fx, fy = (x0[k], y0[k]) if t < 0 else (x1[k], y1[k]) if t > 1 else (x0[k] + t * c, y0[k] + t * e)
+        assert d[k] == float(np.hypot(px[k] - fx, py[k] - fy))
+
+
 def test_calculate_min_and_max_distances():
     # a 2 x 1 rectangle around the centre: nearest edge 0.5, farthest vertex hypot(1, 0.5)
     rectangle = [[1.0, 0.5], [-1.0, 0.5], [-1.0, -0.5], [1.0, -0.5]]
@@ -228,6 +249,9 @@ def test_pad_footprint_uses_sign0():
     footprint = np.array([[1.0, 0.0], [-2.0, 3.0], [0.0, -1.0]])
     padded = fp.pad_footprint(footprint, 0.25)
     assert padded.tolist() == [[1.25, 0.0], [-2.25, 3.25], [0.0, -1.25]]
+    # sign0: a negative zero is zero and stays where it is
+    assert fp.pad_footprint(np.array([[-0.0, 1.0], [2.0, -0.0], [-1.0, -1.0]]), 0.5).tolist() == [
+        [0.0, 1.5], [2.5, 0.0], [-1.5, -1.5]]
     # the input is left as it was
     assert footprint.tolist() == [[1.0, 0.0], [-2.0, 3.0], [0.0, -1.0]]
 

@@ -1,4 +1,4 @@
-"""Unit tests of the node's command line (costmap_2d_py.ros.node), without ROS."""
+"""Unit tests of the node's command line (costmap_2d_py.ros.node), without a ROS master."""
 
 import pytest
 
@@ -27,5 +27,18 @@ def test_help_exits_before_any_ros(capsys):
 
 
 def test_remappings_are_left_to_rospy():
-    args = node.build_parser().parse_args([a for a in ["--costmaps", "x", "__name:=foo"] if ":=" not in a])
-    assert args.costmaps == "x"
+    argv = ["node", "--costmaps", "x", "__name:=foo", "scan:=/base_scan", "_param:=1", "__ns:=/robot"]
+    assert node.own_arguments(argv) == ["node", "--costmaps", "x"]
+    assert node.build_parser().parse_args(node.own_arguments(argv)[1:]).costmaps == "x"
+
+
+def test_main_parses_only_its_own_arguments(capsys):
+    # a remapping does not reach argparse (which would refuse it); --help still exits before any ROS
+    with pytest.raises(SystemExit) as info:
+        node.main(["node", "scan:=/base_scan", "__name:=other", "--help"])
+    assert info.value.code == 0
+    assert "--costmaps" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as info:
+        node.main(["node", "scan:=/base_scan", "--no-such-option"])
+    assert info.value.code == 2
+    assert "--no-such-option" in capsys.readouterr().err

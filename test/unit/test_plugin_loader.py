@@ -3,7 +3,6 @@ rule, the Layer subclass check and pluginlib's unknown-type message."""
 
 import importlib.util
 import os
-import shutil
 import sys
 import textwrap
 
@@ -243,8 +242,9 @@ def make_package(root, name, depends, export=True, manifest_classes=()):
     return pkg
 
 
-def test_example_package_found_through_ros_package_path(monkeypatch, example_on_path):
-    monkeypatch.setenv("ROS_PACKAGE_PATH", EXAMPLE_PKG)
+def test_example_package_found_through_ros_package_path(tmp_path, monkeypatch, example_on_path):
+    monkeypatch.setenv("ROS_HOME", str(tmp_path))  # rospack's cache goes there
+    monkeypatch.setenv("ROS_PACKAGE_PATH", REPO + os.pathsep + EXAMPLE_PKG)
     loader = ClassLoader()
     assert loader.get_declared_classes() == sorted(OWN_NAMES + ["example_layer_pkg::MarkerLayer"])
     assert loader.get_class_package("example_layer_pkg::MarkerLayer") == "example_layer_pkg"
@@ -269,35 +269,60 @@ def test_example_package_found_through_ros_package_path(monkeypatch, example_on_
     assert not other.costmap.any()
 
 
-def test_explicit_ros_paths_and_the_dependency_rule(tmp_path, monkeypatch):
+def make_rosbuild_package(root, name, depends, export=True, manifest_classes=()):
+    """A package with a rosbuild manifest.xml, whose dependencies rospkg reads
+    itself (a catkin package.xml's it knows only through rosdep's view)."""
+    pkg = root / name
+    pkg.mkdir()
+    deps = "".join('  <depend package="%s"/>\n' % d for d in depends)
+    exports = '<export><costmap_2d_py plugin="${prefix}/plugins.xml"/></export>' if export else ""
+    (pkg / "manifest.xml").write_text("<package><description>t</description><license>BSD</license>\n%s%s</package>\n"
+                                      % (deps, exports))
+    write_manifest(pkg, manifest_classes, filename="plugins.xml")
+    return pkg
+
+
+def test_rospkg_export_lookup_and_the_dependency_rule(tmp_path, monkeypatch):
     monkeypatch.delenv("ROS_PACKAGE_PATH", raising=False)
-    make_package(tmp_path, "good_pkg", ["costmap_2d_py"], manifest_classes=[("good::L", "good_pkg.l.L")])
+    make_rosbuild_package(tmp_path, "good_pkg", ["costmap_2d_py"], manifest_classes=[("good::L", "good_pkg.l.L")])
     # exports under our tag but does not depend on us: rospack plugins ignores it
-    make_package(tmp_path, "stray_pkg", ["roscpp"], manifest_classes=[("stray::L", "stray_pkg.l.L")])
-    make_package(tmp_path, "quiet_pkg", ["costmap_2d_py"], export=False, manifest_classes=[("quiet::L", "q.l.L")])
-    found = plugin_loader.find_exporters(ros_paths=[str(tmp_path), EXAMPLE_PKG])
-    assert found == [("example_layer_pkg", EXAMPLE_MANIFEST),
-                     ("good_pkg", str(tmp_path / "good_pkg" / "plugins.xml"))]
-    loader = ClassLoader(ros_paths=[str(tmp_path)])
+    make_rosbuild_package(tmp_path, "stray_pkg", ["roscpp"], manifest_classes=[("stray::L", "stray_pkg.l.L")])
+    make_rosbuild_package(tmp_path, "quiet_pkg", ["costmap_2d_py"], export=False,
+                          manifest_classes=[("quiet::L", "q.l.L")])
+    found = plugin_loader.find_exporters(ros_paths=[str(tmp_path), REPO])
+    assert found[0] == ("costmap_2d_py", os.path.join(REPO, "plugins.xml"))
+    assert found[1:] == [("good_pkg", str(tmp_path / "good_pkg" / "plugins.xml"))]
+    loader = ClassLoader(ros_paths=[str(tmp_path), REPO])
     assert loader.get_declared_classes() == sorted(OWN_NAMES + ["good::L"])
     assert loader.get_class_package("good::L") == "good_pkg"
 
 
-def test_broken_third_party_manifest_is_skipped(tmp_path):
-    pkg = make_package(tmp_path, "broken_pkg", ["costmap_2d_py"])
+def test_catkin_packages_and_the_dependency_rule(tmp_path, monkeypatch):
+    monkeypatch.delenv("ROS_PACKAGE_PATH", raising=False)
+    monkeypatch.setenv("ROS_HOME", str(tmp_path / "ros_home"))
+    packages = tmp_path / "packages"
+    packages.mkdir()
+    make_package(packages, "good_pkg", ["costmap_2d_py"], manifest_classes=[("good::L", "good_pkg.l.L")])
+    make_package(packages, "stray_pkg", ["roscpp"], manifest_classes=[("stray::L", "stray_pkg.l.L")])
+    make_package(packages, "quiet_pkg", ["costmap_2d_py"], export=False, manifest_classes=[("quiet::L", "q.l.L")])
+    loader = ClassLoader(ros_paths=[str(packages), REPO, EXAMPLE_PKG])
+    assert loader.get_declared_classes() == sorted(OWN_NAMES + ["example_layer_pkg::MarkerLayer", "good::L"])
+    assert loader.get_class_package("good::L") == "good_pkg"
+    assert loader.get_plugin_manifest_path("example_layer_pkg::MarkerLayer") == EXAMPLE_MANIFEST
+
+
+def test_broken_third_party_manifest_is_skipped(tmp_path, monkeypatch):
+    monkeypatch.setenv("ROS_HOME", str(tmp_path / "ros_home"))
+    packages = tmp_path / "packages"
+    packages.mkdir()
+    pkg = make_package(packages, "broken_pkg", ["costmap_2d_py"])
     (pkg / "plugins.xml").write_text("<library><class")
-    invalid = make_package(tmp_path, "invalid_pkg", ["costmap_2d_py"], manifest_classes=[("i::L", "i.l.L")])
-    # well-formed, but catkin_pkg refuses it (no version, maintainer, license)
-    (invalid / "package.xml").write_text(
-        "<package format='2'><name>invalid_pkg</name><depend>costmap_2d_py</depend>"
-        "<export><costmap_2d_py plugin='${prefix}/plugins.xml'/></export></package>")
-    make_package(tmp_path, "good_pkg", ["costmap_2d_py"], manifest_classes=[("good::L", "good_pkg.l.L")])
+    make_package(packages, "good_pkg", ["costmap_2d_py"], manifest_classes=[("good::L", "good_pkg.l.L")])
     log = Recorder()
-    loader = ClassLoader(ros_paths=[str(tmp_path)], log=log)
+    loader = ClassLoader(ros_paths=[str(packages), REPO], log=log)
     assert loader.get_declared_classes() == sorted(OWN_NAMES + ["good::L"])
-    assert len(log.lines) == 2
-    assert log.lines[0].startswith("skipping package invalid_pkg while looking for costmap_2d_py plugins")
-    assert "broken_pkg" in log.lines[1] and "not well-formed" in log.lines[1]
+    assert len(log.lines) == 1
+    assert "broken_pkg" in log.lines[0] and "not well-formed" in log.lines[0]
 
 
 def test_malformed_package_xml_falls_back_to_rospack(tmp_path, monkeypatch):
@@ -306,14 +331,14 @@ def test_malformed_package_xml_falls_back_to_rospack(tmp_path, monkeypatch):
     (bad / "package.xml").write_text("<package><name>bad_xml_pkg</name>")
     asked = []
 
-    def fake_rospack(package, attrib):
-        asked.append((package, attrib))
+    def fake_rospack(package, attrib, ros_paths):
+        asked.append((package, attrib, ros_paths))
         return [("example_layer_pkg", EXAMPLE_MANIFEST)]
 
     monkeypatch.setattr(plugin_loader, "rospack_plugins", fake_rospack)
     log = Recorder()
     loader = ClassLoader(ros_paths=[str(tmp_path)], log=log)
-    assert asked == [("costmap_2d_py", "plugin")]
+    assert asked == [("costmap_2d_py", "plugin", [str(tmp_path)])]
     assert loader.get_declared_classes() == sorted(OWN_NAMES + ["example_layer_pkg::MarkerLayer"])
     assert len(log.lines) == 1 and log.lines[0].startswith("rospkg cannot list the ROS packages (ParseError")
 
@@ -326,7 +351,6 @@ def test_parse_rospack_plugins_output():
     ]
 
 
-@pytest.mark.skipif(shutil.which("rospack") is None, reason="rospack (rospack-tools) not installed")
 def test_fallback_to_the_rospack_tool(tmp_path, monkeypatch, example_on_path):
     monkeypatch.setenv("ROS_HOME", str(tmp_path))  # rospack's cache goes there
     monkeypatch.setenv("ROS_PACKAGE_PATH", REPO + os.pathsep + EXAMPLE_PKG)

@@ -1,16 +1,30 @@
-"""ros/reconfigure.py: the start-up shortcut around dynamic_reconfigure's roslib.load_manifest.
+"""ros/reconfigure.py: the start-up shortcut around dynamic_reconfigure's roslib.load_manifest (a private
+attribute of roslib: the Debian versions it relies on are pinned here).
 
 (The readers, clamps and ParamReconfigure are tested in test_costmap_2d_ros.py.)
 """
 
 import importlib.util
+import subprocess
 import sys
 
 import pytest
+import roslib.launcher as launcher
 
 from costmap_2d_py.ros import reconfigure
 
-launcher = pytest.importorskip("roslib.launcher")
+# The Debian packages whose private parts reconfigure.py relies on, as checked: roslib.launcher._bootstrapped
+# (python3-roslib). A new version must be checked again (the tests below) before it is added here.
+PINNED = {"python3-roslib": "1.15.8-3", "python3-dynamic-reconfigure": "1.7.3-1"}
+
+
+def test_the_debian_versions_relied_on_are_the_pinned_ones():
+    versions = {}
+    for package in PINNED:
+        out = subprocess.run(["dpkg-query", "-W", "-f=${Version}", package], capture_output=True, text=True)
+        versions[package] = out.stdout.strip()
+    assert versions == PINNED
+    assert launcher.__file__.startswith("/usr/lib/python3/dist-packages/")
 
 
 class _NoCrawl:

@@ -7,8 +7,7 @@ The caller clamps the window to the grid.
 
 import numba
 
-_NO_INFORMATION = 255
-_INSCRIBED = 253
+from ..cost_values import INSCRIBED_INFLATED_OBSTACLE, NO_INFORMATION
 
 
 @numba.njit(cache=True, nogil=True)
@@ -19,9 +18,9 @@ def update_with_max(master, layer, span, min_i, min_j, max_i, max_j):
         it = j * span + min_i
         for _ in range(min_i, max_i):
             value = layer[it]
-            if value != _NO_INFORMATION:
+            if value != NO_INFORMATION:
                 old = master[it]
-                if old == _NO_INFORMATION or old < value:
+                if old == NO_INFORMATION or old < value:
                     master[it] = value
             it += 1
 
@@ -41,7 +40,7 @@ def update_with_overwrite(master, layer, span, min_i, min_j, max_i, max_j):
         it = j * span + min_i
         for _ in range(min_i, max_i):
             value = layer[it]
-            if value != _NO_INFORMATION:
+            if value != NO_INFORMATION:
                 master[it] = value
             it += 1
 
@@ -54,14 +53,14 @@ def update_with_addition(master, layer, span, min_i, min_j, max_i, max_j):
         it = j * span + min_i
         for _ in range(min_i, max_i):
             value = layer[it]
-            if value != _NO_INFORMATION:
+            if value != NO_INFORMATION:
                 old = master[it]
-                if old == _NO_INFORMATION:
+                if old == NO_INFORMATION:
                     master[it] = value
                 else:
                     total = numba.int32(old) + numba.int32(value)
-                    if total >= _INSCRIBED:
-                        master[it] = _INSCRIBED - 1
+                    if total >= INSCRIBED_INFLATED_OBSTACLE:
+                        master[it] = INSCRIBED_INFLATED_OBSTACLE - 1
                     else:
                         master[it] = total
             it += 1

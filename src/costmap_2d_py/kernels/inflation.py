@@ -36,10 +36,9 @@ import math
 import numba
 import numpy as np
 
-_FREE_SPACE = 0
-_INSCRIBED = 253
-_LETHAL = 254
-_NO_INFORMATION = 255
+from ..cost_values import FREE_SPACE, INSCRIBED_INFLATED_OBSTACLE, LETHAL_OBSTACLE, NO_INFORMATION
+
+_UINT8_MAX = 255
 
 # Entries per chunk of a bin; an entry is (x, y, src_x, src_y) as int32.
 CHUNK_ENTRIES = 256
@@ -59,16 +58,16 @@ def compute_cost(distance_cells, resolution, inscribed_radius, weight):
     252 * factor to unsigned char; the same operations in the same order here.
     """
     if distance_cells == 0.0:
-        return _LETHAL
+        return LETHAL_OBSTACLE
     if distance_cells * resolution <= inscribed_radius:
-        return _INSCRIBED
+        return INSCRIBED_INFLATED_OBSTACLE
     euclidean_distance = distance_cells * resolution
     factor = math.exp(-1.0 * weight * (euclidean_distance - inscribed_radius))
-    value = (_INSCRIBED - 1) * factor
+    value = (INSCRIBED_INFLATED_OBSTACLE - 1) * factor
     # A negative weight makes factor > 1, which the reference's cast leaves
     # undefined; saturate rather than wrap.
-    if value >= 255.0:
-        return 255
+    if value >= _UINT8_MAX:
+        return _UINT8_MAX
     return int(value)
 
 
@@ -185,8 +184,8 @@ def _push(b, x, y, sx, sy, entries, chunk_next, chunk_count, free_stack, free_to
 # bin <= nb is popped before a new entry in bin nb would be (bins go up, a
 # bin in insertion order, and a passed bin has been emptied), so that push
 # cannot change anything and is skipped: on a floor plan most pushes are.
-_VISITED = 255
-MAX_EXACT_BINS = 253
+_VISITED = _UINT8_MAX
+MAX_EXACT_BINS = _VISITED - 2
 
 # Slots of the small int64 array through which `_propagate` pauses and resumes.
 _ST_PHASE, _ST_J, _ST_I, _ST_BIN, _ST_CHUNK, _ST_POS, _ST_FREE_TOP = 0, 1, 2, 3, 4, 5, 6
@@ -199,11 +198,11 @@ def _apply_cost(master, index, cost, inflate_unknown):
     it only if it is lethal-inscribed (or any cost > 0 with inflate_unknown);
     a known cell keeps the larger of the two."""
     old = master[index]
-    if old == _NO_INFORMATION:
+    if old == NO_INFORMATION:
         if inflate_unknown:
-            if cost > _FREE_SPACE:
+            if cost > FREE_SPACE:
                 master[index] = cost
-        elif cost >= _INSCRIBED:
+        elif cost >= INSCRIBED_INFLATED_OBSTACLE:
             master[index] = cost
     elif cost > old:
         master[index] = cost
@@ -226,7 +225,7 @@ def _propagate(
         for j in range(state[_ST_J], max_j):
             row = j * size_x
             while i < max_i:
-                if master[row + i] == _LETHAL:
+                if master[row + i] == LETHAL_OBSTACLE:
                     if free_top < 1:
                         state[_ST_J] = j
                         state[_ST_I] = i
@@ -439,7 +438,7 @@ def inflate_distance_transform(
         last = -1
         for k in range(width):
             x = x0 + k
-            if x >= min_i and x < max_i and master[base + x] == _LETHAL:
+            if x >= min_i and x < max_i and master[base + x] == LETHAL_OBSTACLE:
                 last = k
             if last >= 0 and k - last <= r:
                 row[k] = k - last
@@ -578,12 +577,12 @@ def _row_squared_distances(master, base, x0, width, lo, hi, r, out):
     found = False
     x = lo
     while x < hi:
-        if master[base + x] != _LETHAL:
+        if master[base + x] != LETHAL_OBSTACLE:
             x += 1
             continue
         found = True
         start = x
-        while x < hi and master[base + x] == _LETHAL:
+        while x < hi and master[base + x] == LETHAL_OBSTACLE:
             x += 1
         # a run of seeds [start, x): zero inside, k^2 at k cells either side
         out[start - x0: x - x0] = 0

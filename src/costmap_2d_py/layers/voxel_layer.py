@@ -176,12 +176,6 @@ class VoxelLayer(ObstacleLayer):
             self.z_resolution, self.size_x, self.size_y, self.size_z)
         return (int(mx), int(my), int(mz)) if ok else None
 
-    def map_to_world_3d(self, mx, my, mz):
-        """Centre of voxel (mx, my, mz) in world metres."""
-        return (self.origin_x + (mx + 0.5) * self.resolution,
-                self.origin_y + (my + 0.5) * self.resolution,
-                self.origin_z + (mz + 0.5) * self.z_resolution)
-
     def _voxel_data(self):
         # The kernels index the 2D map with voxel column offsets: the two
         # grids must agree (the reference asserts it after every resize).

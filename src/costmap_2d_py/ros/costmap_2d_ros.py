@@ -403,10 +403,6 @@ class Costmap2DROS:
     def get_unpadded_robot_footprint(self):
         return self.unpadded_footprint.copy()
 
-    def get_robot_footprint_polygon(self):
-        """The padded footprint as geometry_msgs/Polygon would hold it: (N, 3) float32-valued."""
-        return footprint_mod.to_polygon(self.padded_footprint)
-
     def get_oriented_footprint(self):
         """The padded footprint at the current robot pose, (N, 2) float64 in
         global_frame; an empty (0, 2) array when the pose is not available."""

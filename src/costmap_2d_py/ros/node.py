@@ -57,11 +57,18 @@ def build_parser():
     return parser
 
 
+def own_arguments(argv):
+    """The command line without ROS's remappings and special arguments
+    (name:=value, __name:=..., as rospy.myargv strips them), program name first."""
+    import rospy
+
+    return rospy.myargv(argv)
+
+
 def main(argv=None):
     argv = list(sys.argv if argv is None else argv)
     # rospy's own arguments (remappings) are not ours to parse.
-    own_args = [a for a in argv[1:] if ":=" not in a]
-    args = build_parser().parse_args(own_args)
+    args = build_parser().parse_args(own_arguments(argv)[1:])
 
     import rospy
 

@@ -3,8 +3,9 @@
 Where the classes come from, as with pluginlib:
   * every package that exports `<costmap_2d_py plugin="${prefix}/plugins.xml"/>`
     and is the base package itself or depends on it directly (what
-    `rospack plugins --attrib=plugin costmap_2d_py` lists), found with rospkg,
-    or by running rospack when rospkg is not importable;
+    `rospack plugins --attrib=plugin costmap_2d_py` lists), found through
+    rospkg's export lookup (the packages that depend on this one, and their
+    manifests' exports), or by running rospack when rospkg cannot;
   * this package's own plugins.xml, found next to the sources or in the
     install share directory, so the built-in layers load with no ROS
     environment at all;
@@ -151,58 +152,36 @@ def own_manifest_path():
 # Exporters
 
 
-def _package_xml_exports(package_xml, package, attrib):
-    """(direct dependency names, [attribute values]) of a package.xml, via catkin_pkg."""
-    from catkin_pkg.package import parse_package
-
-    parsed = parse_package(package_xml)
-    deps = set()
-    for group in ("build_depends", "buildtool_depends", "build_export_depends", "buildtool_export_depends",
-                  "exec_depends", "run_depends", "test_depends", "doc_depends"):
-        deps.update(d.name for d in getattr(parsed, group, []) or [])
-    values = [e.attributes[attrib] for e in parsed.exports
-              if e.tagname == package and attrib in e.attributes]
-    return deps, values
-
-
 def find_exporters(package=BASE_PACKAGE, attrib="plugin", ros_paths=None, warn=None):
     """[(package name, attribute value)] for every package that exports
     <`package` `attrib`=...> and is `package` or depends on it directly,
-    with ${prefix} replaced by the exporting package's directory, like
-    `rospack plugins --attrib=<attrib> <package>`.
+    with ${prefix} replaced by the exporting package's directory: what
+    `rospack plugins --attrib=<attrib> <package>` lists, through rospkg's own
+    lookup (RosPack.get_depends_on, then each manifest's get_export).
 
-    ros_paths: the directories to crawl (default: rospkg's, i.e.
-    ROS_PACKAGE_PATH and the ROS root). warn(text) hears of packages whose
-    manifest cannot be read (they are skipped). Uses rospkg; raises
-    ImportError when it is not importable.
+    rospkg knows a catkin package's dependencies only through rosdep's view
+    (without `rosdep init` / `rosdep update` it sees none, and says so on
+    stderr); ClassLoader then asks the rospack tool.
+
+    ros_paths: where rospkg looks for packages (default: ROS_PACKAGE_PATH
+    and the ROS root). warn(text) hears of packages whose manifest cannot be
+    read (they are skipped). Raises ImportError when rospkg is not importable.
     """
     warn = warn if warn is not None else _logger.warning
     import rospkg
 
     rospack = rospkg.RosPack(ros_paths=ros_paths) if ros_paths is not None else rospkg.RosPack()
-    needle = package.encode()
+    names = sorted(rospack.get_depends_on(package, implicit=False))
+    if package in rospack.list():
+        names.insert(0, package)
     found = []
-    for name in sorted(rospack.list()):
+    for name in names:
         try:
-            path = rospack.get_path(name)
-            package_xml = os.path.join(path, "package.xml")
-            if os.path.isfile(package_xml):
-                with open(package_xml, "rb") as handle:
-                    # cheap filter: most packages never mention us
-                    if needle not in handle.read():
-                        continue
-                deps, values = _package_xml_exports(package_xml, package, attrib)
-            else:  # a rosbuild manifest.xml
-                manifest = rospack.get_manifest(name)
-                deps = {d.name for d in manifest.depends}
-                values = manifest.get_export(package, attrib, convert=False)
+            values = rospack.get_manifest(name).get_export(package, attrib)
         except Exception as exc:  # one broken package must not hide the others
             warn("skipping package %s while looking for %s plugins: %s" % (name, package, exc))
             continue
-        if name != package and package not in deps:
-            continue
-        for value in values:
-            found.append((name, value.replace("${prefix}", path)))
+        found.extend((name, value) for value in values)
     return found
 
 
@@ -216,12 +195,16 @@ def parse_rospack_plugins_output(text):
     return out
 
 
-def rospack_plugins(package=BASE_PACKAGE, attrib="plugin", timeout_s=30.0):
-    """Run `rospack plugins --attrib=<attrib> <package>`: [(package, value)];
-    raises PluginError when rospack is missing or fails."""
+def rospack_plugins(package=BASE_PACKAGE, attrib="plugin", ros_paths=None, timeout_s=30.0):
+    """Run `rospack plugins --attrib=<attrib> <package>` (over `ros_paths`
+    as ROS_PACKAGE_PATH when given): [(package, value)]; raises PluginError
+    when rospack is missing or fails."""
+    env = None
+    if ros_paths is not None:
+        env = dict(os.environ, ROS_PACKAGE_PATH=os.pathsep.join(ros_paths))
     try:
         result = subprocess.run(["rospack", "plugins", "--attrib=%s" % attrib, package],
-                                capture_output=True, text=True, timeout=timeout_s, check=False)
+                                capture_output=True, text=True, timeout=timeout_s, check=False, env=env)
     except (OSError, subprocess.SubprocessError) as exc:
         raise PluginError("cannot run rospack: %s" % exc) from None
     if result.returncode != 0:
@@ -266,18 +249,22 @@ class ClassLoader:
     def _discovered_manifests(self):
         if not self.use_ros:
             return []
+        found = []
         try:
-            return find_exporters(self.package, "plugin", self.ros_paths, self._warn)
+            found = find_exporters(self.package, "plugin", self.ros_paths, self._warn)
+            if any(name != self.package for name, _ in found):
+                return found
+            # no dependent package: there is none, or rospkg has no dependency view (no rosdep)
         except ImportError:
             pass
-        except Exception as exc:  # rospkg's crawl stops at the first malformed package.xml
+        except Exception as exc:  # rospkg stops at the first malformed package.xml
             self._warn("rospkg cannot list the ROS packages (%s: %s); asking rospack"
                        % (type(exc).__name__, exc))
         try:
-            return rospack_plugins(self.package, "plugin")
+            return rospack_plugins(self.package, "plugin", self.ros_paths)
         except PluginError as exc:
             self._warn("no %s plugins from other packages: %s" % (self.package, exc))
-            return []
+            return found
 
     def refresh_declared_classes(self):
         """Read every manifest again (pluginlib's refreshDeclaredClasses)."""
@@ -319,9 +306,6 @@ class ClassLoader:
     def get_declared_classes(self):
         """Every lookup name known, sorted."""
         return sorted(self._classes)
-
-    def is_class_available(self, lookup_name):
-        return lookup_name in self._classes
 
     def _description(self, lookup_name):
         desc = self._classes.get(lookup_name)

@@ -198,6 +198,10 @@ class ParamReconfigure:
 def _skip_dynamic_reconfigure_manifest():
     """Spare the import of dynamic_reconfigure its roslib.load_manifest.
 
+    This relies on a private attribute of roslib (launcher._bootstrapped, the
+    list load_manifest consults first); test_reconfigure.py pins the Debian
+    versions it was checked with and the behaviour relied on.
+
     Its modules call roslib.load_manifest('dynamic_reconfigure') when first
     imported, which crawls the whole ROS package path (0.2-0.3 s of a
     node's start) only to find a catkin package, for which it adds nothing
@@ -250,14 +254,17 @@ class RosReconfigureServer:
         self.namespace = namespace
         self.callback = callback
 
-        class _RoscppReadingServer(Server):
-            def _copy_from_parameter_server(inner):
-                for name, kind, default, low, high in fields:
-                    try:
-                        raw = rospy.get_param(inner.ns + name)
-                    except KeyError:
-                        continue
-                    inner.config[name] = coerce_value(kind, raw, default)
+        # The server reads its start-up values from the parameter server the
+        # Python way; give it roscpp's reading instead (see the module text)
+        # by putting the values roscpp would read there first: the server
+        # writes its whole configuration back right after anyway.
+        ns = namespace.rstrip("/") + "/"
+        for name, kind, default, _low, _high in fields:
+            if rospy.has_param(ns + name):
+                raw = rospy.get_param(ns + name)
+                value = coerce_value(kind, raw, default)
+                if type(value) is not type(raw) or value != raw:
+                    rospy.set_param(ns + name, value)
 
         names = [f[0] for f in fields]
         previous = {f[0]: f[2] for f in fields}  # the cfg's defaults until the first configuration
@@ -281,7 +288,7 @@ class RosReconfigureServer:
             previous.update(values)
             return config
 
-        self._server = _RoscppReadingServer(module, on_config, namespace=namespace.rstrip("/") + "/")
+        self._server = Server(module, on_config, namespace=ns)
 
     @property
     def config(self):
