@@ -297,7 +297,7 @@ def test_offline_tools_commands_write_what_the_page_says():
     renders = [c for c in outputs if " render " in c]
     assert len(replays) == 2 and len(renders) == 4
     stated = re.findall(r"prints `(replayed [^`]+)`", read("doc/offline_tools.md"))
-    assert stated == [outputs[replays[0]]] == ["replayed 21 ticks; grid 400x400 at 0.050 m in map -> build/docs/static_only"]
+    assert stated == [outputs[replays[0]]] == ["replayed 22 ticks; grid 400x400 at 0.050 m in map -> build/docs/static_only"]
     for case in ("static_only", "local_laser"):
         out = os.path.join(DOC_OUT, case)
         grid = np.load(os.path.join(out, "costmap.npy"))

@@ -33,6 +33,8 @@ from ..ros.replay_host import TF_TOPICS, ReplayHost
 from .render import write_png
 
 NS_PER_S = 10 ** 9
+# how long before T0 the pre-roll runs (the lockstep player's pre-roll_s)
+PREROLL_S = 120
 
 
 # --------------------------------------------------------------------------
@@ -74,7 +76,8 @@ class BagReplay:
             raise ValueError("update_frequency must be > 0 for a replay (got %r)" % self.update_frequency)
         self.cycle_ns = int(round(NS_PER_S / self.update_frequency))
         self.costmap_ros = None
-        self.ticks_done = 0
+        self.preroll_ticks = 0  # cycles of the pre-roll
+        self.ticks_done = 0  # cycles run, the pre-roll's included
         self._log_sink = log_sink
 
     # clock -----------------------------------------------------------------
@@ -103,13 +106,38 @@ class BagReplay:
             seen.add(topic)
 
         first_tf = self.host.first_transforms(self.events, t0_ns)
+        # The pre-roll runs long before the bag, as the lockstep player's does
+        # (its clock starts PREROLL_S before T0); then the clock jumps to
+        # T0 - 3 cycles. What the publisher accumulates and when it last
+        # published then carry over as they did for the C++ node: with a
+        # publish_frequency below update_frequency, the first publication of
+        # the lockstep is the cycle at the jump, its window that cycle's.
         jump_ns = t0_ns - 3 * self.cycle_ns
-        start_ns = jump_ns - self.preroll_cycles * self.cycle_ns
+        start_ns = t0_ns - PREROLL_S * NS_PER_S
         self._set_clock_ns(start_ns)
         self.host.hold_transforms(first_tf, start_ns)
         self.costmap_ros = costmap_2d_ros.Costmap2DROS(self.costmap_name, self.host, wait_for_transform=False)
 
-        ticks = list(range(start_ns + self.cycle_ns, t0_ns, self.cycle_ns))
+        # Pre-roll: at least preroll_cycles cycles, and on until one of them
+        # publishes, so that no start-up window (the static map's first
+        # passes) is still pending when the lockstep starts: the live node's
+        # pre-roll lasts until the player is ready, many cycles.
+        k = 0
+        while True:
+            k += 1
+            tick = start_ns + k * self.cycle_ns
+            self.host.hold_transforms(first_tf, tick)
+            self._set_clock_ns(tick)
+            self.costmap_ros.update_map()
+            published = self.costmap_ros.publish_step()
+            self.preroll_ticks = k
+            self.ticks_done += 1
+            if k >= self.preroll_cycles and (published or self.costmap_ros.publish_cycle_ns <= 0):
+                break
+            if tick + self.cycle_ns >= jump_ns:
+                raise ValueError("the pre-roll found no publication within %d s" % PREROLL_S)
+
+        ticks = list(range(jump_ns, t0_ns, self.cycle_ns))
         n_end = int(math.ceil((t_last_ns - t0_ns) / float(self.cycle_ns)))
         ticks += [t0_ns + n * self.cycle_ns for n in range(0, n_end + 1)]
 
