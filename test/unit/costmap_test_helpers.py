@@ -18,9 +18,7 @@ LayeredCostmap with the add*Layer helpers of testing_helper.h. Here:
 
 `add_obstacle_layer` gives this package's ObstacleLayer and
 `add_observation` adds to it a static marking + clearing Observation of
-one point, as testing_helper.h does. `PointObstacleLayer` is the stand-in
-the inflation tests were first written against (what ObstacleLayer does
-with such observations); `add_observation` still accepts it.
+one point, as testing_helper.h does.
 """
 
 from types import SimpleNamespace as NS
@@ -34,7 +32,6 @@ from costmap_2d_py.cost_values import (
     NO_INFORMATION,
 )
 from costmap_2d_py.host import InMemoryHost
-from costmap_2d_py.layer import CostmapLayer
 
 MAX_Z = 1.0
 
@@ -121,82 +118,6 @@ def count_values(costmap, value, equal=True):
     return int(np.count_nonzero(hits if equal else ~hits))
 
 
-# -- a stand-in for ObstacleLayer with static observations ------------------------
-class PointObstacleLayer(CostmapLayer):
-    """What costmap_2d::ObstacleLayer does with `addStaticObservation(obs,
-    true, true)` of single points, default parameters (max_obstacle_height
-    2.0, combination by maximum, footprint clearing on):
-
-    bounds: the sensor origin (if on the map), each ray's end (the point, cut
-    to the raytrace range), each marked point, the footprint's corners;
-    grid: each point with z <= max_obstacle_height, closer than the obstacle
-    range to the origin (3D) and on the map becomes LETHAL; the footprint
-    polygon is cleared (a no-op whenever a corner is off the map, as the
-    reference's setConvexPolygonCost); the master takes the maximum.
-    Points the tests use lie on the map, so rays need no clipping, and since
-    every observation is marked again after the rays are cleared, clearing
-    leaves the grid as marking makes it.
-    """
-
-    def __init__(self):
-        super().__init__()
-        self.max_obstacle_height = 2.0
-        self.observations = []  # (origin (3,), points (N, 3), obstacle_range, raytrace_range)
-        self.footprint_clearing_enabled = True
-        self.transformed_footprint = np.zeros((0, 2))
-
-    def on_initialize(self):
-        self.current = True
-        self.enabled = True
-        self.default_value = NO_INFORMATION if self.layered_costmap.is_track_unknown() else FREE_SPACE
-        self.match_size()
-
-    def add_static_observation(self, origin, points, obstacle_range=100.0, raytrace_range=100.0):
-        self.observations.append(
-            (np.asarray(origin, dtype=np.float64), np.asarray(points, dtype=np.float64).reshape(-1, 3),
-             float(obstacle_range), float(raytrace_range))
-        )
-
-    def update_bounds(self, robot_x, robot_y, robot_yaw, min_x, min_y, max_x, max_y):
-        bounds = self.use_extra_bounds(min_x, min_y, max_x, max_y)
-        for origin, points, _, raytrace_range in self.observations:
-            ox, oy = origin[0], origin[1]
-            if self.world_to_map(ox, oy) is None:
-                continue
-            bounds = self.touch(ox, oy, *bounds)
-            for px, py, _ in points:
-                dx, dy = px - ox, py - oy
-                full = float(np.hypot(dx, dy))
-                scale = min(1.0, raytrace_range / full) if full > 0.0 else 1.0
-                bounds = self.touch(ox + dx * scale, oy + dy * scale, *bounds)
-        for origin, points, obstacle_range, _ in self.observations:
-            for px, py, pz in points:
-                if pz > self.max_obstacle_height:
-                    continue
-                sq = (px - origin[0]) ** 2 + (py - origin[1]) ** 2 + (pz - origin[2]) ** 2
-                if sq >= obstacle_range * obstacle_range:
-                    continue
-                cell = self.world_to_map(px, py)
-                if cell is None:
-                    continue
-                self.set_cost(cell[0], cell[1], LETHAL_OBSTACLE)
-                bounds = self.touch(px, py, *bounds)
-        if self.footprint_clearing_enabled:
-            fp = np.asarray(self.get_footprint(), dtype=np.float64).reshape(-1, 2)
-            c, s = np.cos(robot_yaw), np.sin(robot_yaw)
-            self.transformed_footprint = np.column_stack(
-                (robot_x + fp[:, 0] * c - fp[:, 1] * s, robot_y + fp[:, 0] * s + fp[:, 1] * c)
-            )
-            for x, y in self.transformed_footprint:
-                bounds = self.touch(x, y, *bounds)
-        return bounds
-
-    def update_costs(self, master_grid, min_i, min_j, max_i, max_j):
-        if self.footprint_clearing_enabled and len(self.transformed_footprint):
-            self.set_convex_polygon_cost(self.transformed_footprint, FREE_SPACE)
-        self.update_with_max(master_grid, min_i, min_j, max_i, max_j)
-
-
 # -- testing_helper.h's builders -------------------------------------------------------
 def add_static_layer(layers, node):
     """A StaticLayer "static" fed TenByTen on /map (latched, like map_server)."""
@@ -225,9 +146,6 @@ def add_observation(olayer, x, y, z=0.0, ox=0.0, oy=0.0, oz=MAX_Z):
     """One point (x, y, z) seen from (ox, oy, oz); obstacle and raytrace range
     100 m; added as a static marking and clearing observation. The point is
     stored as float32, as the reference's PointCloud2 holds it."""
-    if isinstance(olayer, PointObstacleLayer):
-        olayer.add_static_observation((ox, oy, oz), [(x, y, z)], 100.0, 100.0)
-        return
     from costmap_2d_py.observation import Observation
 
     cloud = np.array([[x, y, z]], dtype=np.float32)

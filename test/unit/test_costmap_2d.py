@@ -7,6 +7,7 @@ the rest pin the behaviour of costmap_2d.cpp (noetic) that layers rely on.
 import math
 import os
 import struct
+import threading
 
 import numpy as np
 import pytest
@@ -218,10 +219,34 @@ def test_copy_and_copy_from_are_independent():
 
 
 def test_mutex_is_reentrant():
-    costmap = Costmap2D(3, 3, 1.0)
-    with costmap.get_mutex():
+    """The grid's mutex is one re-entrant lock: the thread holding it takes it
+    again (reset_maps inside an outer hold does its work), another thread
+    cannot take it until every hold is released."""
+    costmap = Costmap2D(3, 3, 1.0, default_value=7)
+    costmap.set_cost(1, 1, 200)
+    mutex = costmap.get_mutex()
+    assert costmap.get_mutex() is mutex
+
+    def taken_elsewhere():
+        result = []
+
+        def attempt():
+            result.append(mutex.acquire(blocking=False))
+            if result[0]:
+                mutex.release()
+
+        thread = threading.Thread(target=attempt)
+        thread.start()
+        thread.join()
+        return result[0]
+
+    with mutex:
         with costmap.get_mutex():
             costmap.reset_maps()
+            assert np.all(costmap.costmap == 7)
+            assert not taken_elsewhere()
+        assert not taken_elsewhere()  # still held once
+    assert taken_elsewhere()
 
 
 # --------------------------------------------------------------------------

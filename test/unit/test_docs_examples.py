@@ -6,26 +6,33 @@
   block on the pages runs (offline, in a subprocess) and prints the output
   shown under it; a block that needs rospy must be a copy of a file that a
   rostest runs;
-* every command in a ```sh block is either run here (the offline replay and
-  render commands, rospack / rosmsg, the overlay workspace of
-  writing_a_layer.md) or named with the rostest or make target that runs it;
-* every `rosrun costmap_2d_py <x>` is a script in scripts/, every parameter
-  in doc/parameters.md is read by the code under src/ (and the defaults and
-  ranges of the dynamic_reconfigure fields are the code's), every path and
-  link exists;
+* every command in a ```sh block is mapped to what runs it, and checked to be
+  run there as written: a test here (the offline replay and render commands,
+  rospack / rosmsg, the overlay workspace of writing_a_layer.md), a rostest
+  (its launch file's <node> or <include> and <arg>s, or its test node's
+  argv), or a make target;
+* every `rosrun costmap_2d_py <x>` is a script in scripts/; every parameter
+  in doc/parameters.md is asked for by the code that owns it (recorded on an
+  in-memory host) with the documented default (and the defaults and ranges
+  of the dynamic_reconfigure fields are the code's); every path and link
+  exists;
 * the migration page's recipe (move_base's costmap fed from this node's
   topics through a static layer) gives back the costs it says.
 
 No rospy here: ROS tools run in subprocesses.
 """
 
+import ast
 import glob
+import inspect
 import json
 import math
 import os
 import re
+import shlex
 import shutil
 import subprocess
+import xml.etree.ElementTree as ElementTree
 from types import SimpleNamespace as Msg
 
 import numpy as np
@@ -209,45 +216,132 @@ def test_online_python_blocks_are_files_run_by_a_rostest():
 
 
 # --------------------------------------------------------------------------
-# Commands
-
-RUN_HERE = "run by this test"
+# Commands: each documented command, and the test that runs it as written
 
 
-def make_target(command):
+def command_words(command):
+    """A documented command's words, $PWD being the repository (the pages run from there)."""
+    return [w.replace("$PWD", REPO) for w in shlex.split(command)]
+
+
+def argv_lists(path, function=None):
+    """Every list literal in a Python file (or in one of its functions) as the strings it holds, a name
+    standing for a module-level string constant read as that string and anything else as None."""
+    tree = ast.parse(read(path))
+    constants = {node.targets[0].id: node.value.value for node in tree.body
+                 if isinstance(node, ast.Assign) and len(node.targets) == 1 and isinstance(node.targets[0], ast.Name)
+                 and isinstance(node.value, ast.Constant) and isinstance(node.value.value, str)}
+    if function is not None:
+        tree = next(node for node in ast.walk(tree) if isinstance(node, ast.FunctionDef) and node.name == function)
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.List):
+            found.append([e.value if isinstance(e, ast.Constant) and isinstance(e.value, str)
+                          else constants.get(e.id) if isinstance(e, ast.Name) else None for e in node.elts])
+        elif isinstance(node, ast.Constant) and isinstance(node.value, str):
+            found.append(node.value)
+    return found
+
+
+def runs_as_documented(argv, words):
+    """argv runs the documented words: the same words in order, but the file an --out names (the test's own)
+    and options the test adds after them (a longer --timeout)."""
+    if len(argv) < len(words):
+        return False
+    for k, word in enumerate(words):
+        if argv[k] != word and not (k > 0 and words[k - 1] == "--out"):
+            return False
+    return True
+
+
+def here(function):
+    """Run by `function` of this file, which holds the command as written (a string, or an argv list)."""
+    def check(page, command):
+        assert callable(globals().get(function)), "no test %s here" % function
+        words = command_words(command)
+        assert any(item == command if isinstance(item, str) else runs_as_documented(item, words)
+                   for item in argv_lists("test/unit/test_docs_examples.py", function)), \
+            "%s does not run %r" % (function, command)
+        return "test/unit/test_docs_examples.py::" + function
+    return check
+
+
+def page_commands_run_here(function, pattern):
+    """Run by `function` of this file, which runs every command of doc/offline_tools.md that `pattern` matches."""
+    def check(page, command):
+        assert page == "doc/offline_tools.md" and re.match(pattern, command), (page, command)
+        assert "OFFLINE_TOOL_COMMAND" in inspect.getsource(globals()[function])
+        return "test/unit/test_docs_examples.py::" + function
+    return check
+
+
+def rostest_file_running(node_file):
+    """The .test files of test/integration whose <test> runs `node_file`."""
+    name = os.path.basename(node_file)
+    return [path for path in sorted(glob.glob(os.path.join(REPO, "test", "integration", "*.test")))
+            if any(t.get("type") == name for t in ElementTree.parse(path).getroot().iter("test"))]
+
+
+def run_by_test_node(node_file):
+    """Run by the rostest node `node_file` (a subprocess of an argv list as documented), which a .test runs."""
+    def check(page, command):
+        words = command_words(command)
+        assert any(isinstance(item, list) and runs_as_documented(item, words) for item in argv_lists(node_file)), \
+            "%s does not run %r" % (node_file, command)
+        assert rostest_file_running(node_file), "no .test runs %s" % node_file
+        return node_file
+    return check
+
+
+def launched_by(test_file):
+    """Run by the rostest `test_file`: `rosrun PKG TYPE ARGS` as one of its <node pkg type args>, `roslaunch
+    PKG FILE NAME:=VALUE...` as an <include> of that launch file with exactly those <arg>s."""
+    def check(page, command):
+        root = ElementTree.parse(os.path.join(REPO, test_file)).getroot()
+        words = command_words(command)
+        if words[0] == "rosrun":
+            pkg, type_, args = words[1], words[2], words[3:]
+            assert any(n.get("pkg") == pkg and n.get("type") == type_ and (n.get("args") or "").split() == args
+                       for n in root.iter("node")), "%s has no <node> for %r" % (test_file, command)
+        else:
+            assert words[0] == "roslaunch"
+            pkg, launch = words[1], words[2]
+            args = dict(w.split(":=", 1) for w in words[3:])
+            includes = [i for i in root.iter("include") if i.get("file") == "$(find %s)/launch/%s" % (pkg, launch)]
+            given = [{a.get("name"): a.get("value").replace("$(find %s)" % pkg, REPO) for a in i.iter("arg")}
+                     for i in includes]
+            assert args in given, "%s includes %s with %s, not %s" % (test_file, launch, given, args)
+        return test_file
+    return check
+
+
+def make_target(page, command):
     target = command.split()[1] if len(command.split()) > 1 else "test"
     assert re.search(r"^%s:" % re.escape(target), read("Makefile"), re.M), "no make target %s" % target
     return "the Makefile"
 
 
-def in_file(path, needle):
-    def check(command):
-        assert needle in read(path), "%s does not run %r" % (path, command)
-        return path
-    return check
+def sourced_by_the_makefile(page, command):
+    assert "source $(DEVEL_SETUP)" in read("Makefile") and "DEVEL_SETUP := $(WS)/devel/setup.bash" in read("Makefile")
+    return "the Makefile"
 
 
-# command prefix -> what runs it (the first prefix that matches wins)
+# what runs each documented command (the first prefix that matches wins)
+OFFLINE_TOOL_COMMAND = r"rosrun costmap_2d_py (replay|render) (?!--topic)"
 COVERAGE = [
     ("make ", make_target),
-    ("source build/ws/devel/setup.bash", in_file("Makefile", "source $(DEVEL_SETUP)")),
-    ("rospack find costmap_2d_py", RUN_HERE),
-    ("rosmsg show costmap_2d_py/VoxelGrid", RUN_HERE),
-    ("rosrun costmap_2d_py node", in_file("test/integration/static_map.test", 'pkg="costmap_2d_py" type="node"')),
-    ("roslaunch costmap_2d_py example.launch use_sim_time:=false",
-     in_file("test/integration/docs_example_launch.test", "launch/example.launch")),
-    ("roslaunch costmap_2d_py move_base_costmaps.launch",
-     in_file("test/integration/move_base_legacy.test", "launch/move_base_costmaps.launch")),
-    ("rosrun costmap_2d_py replay ", RUN_HERE),
-    ("rosrun costmap_2d_py render --topic ",
-     in_file("test/integration/docs_example_layer_test_node.py", '"render", "--topic"')),
-    ("rosrun costmap_2d_py render ", RUN_HERE),
-    ("rosparam load examples/get_cost_online.yaml /get_cost_online",
-     in_file("test/integration/docs_online_example_test_node.py",
-             '"rosparam", "load", "examples/get_cost_online.yaml", "/get_cost_online"')),
-    ("/usr/bin/python3 examples/get_cost_online.py",
-     in_file("test/integration/docs_online_example_test_node.py", '"/usr/bin/python3", "examples/get_cost_online.py"')),
-    ("/usr/bin/python3 examples/get_cost_offline.py", RUN_HERE),
+    ("source build/ws/devel/setup.bash", sourced_by_the_makefile),
+    ("rospack find costmap_2d_py", here("test_rospack_and_rosmsg_commands")),
+    ("rosmsg show costmap_2d_py/VoxelGrid", here("test_rospack_and_rosmsg_commands")),
+    ("rosrun costmap_2d_py node", launched_by("test/integration/static_map.test")),
+    ("roslaunch costmap_2d_py example.launch ", launched_by("test/integration/docs_example_launch.test")),
+    ("roslaunch costmap_2d_py move_base_costmaps.launch ", launched_by("test/integration/docs_move_base_launch.test")),
+    ("rosrun costmap_2d_py render --topic ", run_by_test_node("test/integration/docs_example_layer_test_node.py")),
+    ("rosrun costmap_2d_py replay ", page_commands_run_here("test_offline_tools_commands_write_what_the_page_says",
+                                                            OFFLINE_TOOL_COMMAND)),
+    ("rosrun costmap_2d_py render ", page_commands_run_here("test_offline_tools_commands_write_what_the_page_says",
+                                                            OFFLINE_TOOL_COMMAND)),
+    ("/usr/bin/python3 examples/get_cost_offline.py", here("test_offline_example_prints_the_documented_cost")),
 ]
 
 
@@ -258,18 +352,18 @@ def overlay_block():
 
 
 def test_every_documented_command_is_run_by_a_test_or_make():
+    """Each command of a ```sh block is run, as written, by the test (or make target) mapped to it: that
+    test's launch file, argv list or string is checked to be that command."""
     overlay = overlay_block()
-    seen = 0
+    runners = set()
     for block in all_blocks("sh"):
         if block.text == overlay.text:
             continue  # run whole by test_layer_package_builds_in_an_overlay_workspace
         for command in commands(block):
-            runner = next((how for prefix, how in COVERAGE if command.startswith(prefix)), None)
-            assert runner is not None, "%s: nothing runs %r" % (block.page, command)
-            if runner is not RUN_HERE:
-                runner(command)
-            seen += 1
-    assert seen >= 15
+            check = next((how for prefix, how in COVERAGE if command.startswith(prefix)), None)
+            assert check is not None, "%s: nothing runs %r" % (block.page, command)
+            runners.add(check(block.page, command))
+    assert len(runners) >= 8
 
 
 def rosrun_as_script(command):
@@ -289,7 +383,7 @@ def test_offline_tools_commands_write_what_the_page_says():
         if block.lang != "sh":
             continue
         for command in commands(block):
-            if not re.match(r"rosrun costmap_2d_py (replay|render) (?!--topic)", command):
+            if not re.match(OFFLINE_TOOL_COMMAND, command):
                 continue
             shell = in_devel(command) if have_devel else rosrun_as_script(command)
             outputs[command] = run(shell, shell=True).stdout.strip().splitlines()[-1]
@@ -366,38 +460,151 @@ def test_rosrun_names_existing_scripts():
         assert os.path.isfile(path) and os.access(path, os.X_OK), "scripts/%s" % name
 
 
-def parameter_rows():
-    """(section, name, type, default, range) of every row of doc/parameters.md's parameter tables."""
-    rows, section, header = [], "", None
+def parameter_rows(with_table=False):
+    """(section, name, type, default, range) of every row of doc/parameters.md's parameter tables (with
+    with_table, the table's index within its section as well: the obstacle layer's per-source table is 1)."""
+    rows, section, header, table = [], "", None, -1
     for line in read("doc/parameters.md").splitlines():
         if line.startswith("## "):
-            section = line[3:].strip()
+            section, table = line[3:].strip(), -1
         if not line.startswith("|"):
             header = None
             continue
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
         if header is None:
             header = cells
+            if header[:4] == ["name", "type", "default", "range"]:
+                table += 1
             continue
         if header[:4] != ["name", "type", "default", "range"] or set(cells[0]) <= set("- "):
             continue
         match = re.fullmatch(r"`([\w]+)`", cells[0])
         assert match, "a parameter name cell must be one `name`: %r" % cells[0]
-        rows.append((section, match.group(1), cells[1], cells[2], cells[3]))
+        row = (section, match.group(1), cells[1], cells[2], cells[3])
+        rows.append(row + (table,) if with_table else row)
     return rows
 
 
-def code_text():
-    paths = glob.glob(os.path.join(SRC, "**", "*.py"), recursive=True) + glob.glob(os.path.join(REPO, "cfg", "*.cfg"))
-    return "\n".join(open(p).read() for p in paths)
+_UNSET = object()
 
 
-def test_every_documented_parameter_is_read_by_the_code():
-    rows = parameter_rows()
+def recording_host(namespace, params):
+    """An InMemoryHost whose parameter store records every name asked for: reads (with the default the code
+    passes), has_param checks and searchParam keys. Returns (host, reads): reads[full name] = [defaults]
+    (_UNSET for a read with none), reads[("search", namespace, key)] = True."""
+    from costmap_2d_py.host import InMemoryHost, ParamStore
+
+    reads = {}
+
+    class RecordingStore(ParamStore):
+        def get(self, name, default=_UNSET):
+            # a bare object() is a caller's "no default" sentinel (the host's own)
+            reads.setdefault(name, []).append(_UNSET if type(default) is object else default)
+            return super().get(name) if default is _UNSET else super().get(name, default)
+
+        def has(self, name):
+            reads.setdefault(name, [])
+            return super().has(name)
+
+        def search(self, search_namespace, key):
+            reads[("search", search_namespace.rstrip("/"), key)] = True
+            return super().search(search_namespace, key)
+
+    host = InMemoryHost(namespace, params=RecordingStore(params))
+    host.transforms.set("map", "base_link", (0.0, 0.0, 0.0))
+    return host, reads
+
+
+def asked(reads, namespace, name):
+    """(whether `name` was read, checked or searched for from `namespace`, the defaults it was read with)."""
+    full = namespace.rstrip("/") + "/" + name
+    searched = any(key[0] == "search" and key[1] == namespace.rstrip("/") and key[2] == name
+                   for key in reads if isinstance(key, tuple))
+    return full in reads or searched, [d for d in reads.get(full, []) if d is not _UNSET and d is not None]
+
+
+def documented_parameters_as_read():
+    """Run what reads each section's parameters on recording hosts, with nothing set but what it needs to
+    start: {section: {table index: (the table's namespace, reads, context)}}; context maps a documented
+    default that is not a literal, and a parameter searched for and found nowhere, to the code's value."""
+    from costmap_2d_py.layered_costmap import LayeredCostmap
+    from costmap_2d_py.layers.inflation_layer import InflationLayer
+    from costmap_2d_py.layers.obstacle_layer import ObstacleLayer
+    from costmap_2d_py.layers.static_layer import StaticLayer
+    from costmap_2d_py.layers.voxel_layer import VoxelLayer
+    from costmap_2d_py.ros import node
+    from costmap_2d_py.ros.costmap_2d_ros import Costmap2DROS
+
+    found = {}
+    host, reads = recording_host("/costmap_node", {})
+    assert node.costmap_names(host) == ["costmap"]
+    found["The node"] = {0: ("/costmap_node", reads, {})}
+
+    host, reads = recording_host("/costmap_node", {"costmap_node": {"costmap": {"plugins": []}}})
+    costmap_ros = Costmap2DROS("costmap", host, wait_for_transform=False)
+    costmap_ros.shutdown()
+    found["The costmap (Costmap2DROS)"] = {0: ("/costmap_node/costmap", reads, {})}
+
+    def layer_reads(cls, source=None):
+        ns = "/costmap_node/costmap/layer"
+        params = {"observation_sources": source, source: {"data_type": "LaserScan"}} if source else {}
+        host, reads = recording_host("/", {"costmap_node": {"costmap": {"layer": params}}})
+        layered = LayeredCostmap("map", False, False)
+        layer = cls()
+        layered.add_plugin(layer)
+        layer.initialize(layered, "costmap/layer", host.child(ns), host)
+        context = {"the costmap's `track_unknown_space`": layered.is_track_unknown(), "the source's name": source}
+        return ns, reads, context, layer
+
+    ns, reads, context, _ = layer_reads(StaticLayer)
+    found["Static layer"] = {0: (ns, reads, context)}
+    ns, reads, context, layer = layer_reads(ObstacleLayer, source="front_scan")
+    buffer, = layer.observation_buffers
+    source_context = dict(context, obstacle_range=buffer.obstacle_range, raytrace_range=buffer.raytrace_range)
+    found["Obstacle layer"] = {0: (ns, reads, context), 1: (ns + "/front_scan", reads, source_context)}
+    ns, reads, context, _ = layer_reads(VoxelLayer)
+    found["Voxel layer"] = {0: (ns, reads, context)}
+    ns, reads, context, _ = layer_reads(InflationLayer)
+    found["Inflation layer"] = {0: (ns, reads, context)}
+    return found
+
+
+# published_footprint_topic is searched for; when it is found nowhere, published_footprint is read (costmap_2d's
+# own fallback), with the default the page gives
+READ_INSTEAD_WHEN_NOT_FOUND = {"published_footprint_topic": "published_footprint"}
+
+
+def test_every_documented_parameter_is_read_by_the_code_with_its_default():
+    """Each parameter of every table in doc/parameters.md is asked for by the code that owns it, run here on
+    a host that records the names asked for (nothing set, so every default is the one the code goes on
+    with), and its documented default is the default the code reads it with (for a parameter found with
+    searchParam nowhere, the value the code then uses). No row is passed over."""
+    found = documented_parameters_as_read()
+    rows = parameter_rows(with_table=True)
     assert len(rows) >= 60
-    code = code_text()
-    for section, name, _, _, _ in rows:
-        assert '"%s"' % name in code, "%s: parameter %s is not in src/" % (section, name)
+    for section, name, _, default, _, table in rows:
+        assert section in found and table in found[section], "%s: nothing here reads table %d" % (section, table)
+        ns, reads, context = found[section][table]
+        was_asked, defaults = asked(reads, ns, name)
+        assert was_asked, "%s: %s is documented in %s, but the code never asks for it" % (section, name, ns)
+        if name in READ_INSTEAD_WHEN_NOT_FOUND:
+            defaults = asked(reads, ns, READ_INSTEAD_WHEN_NOT_FOUND[name])[1]
+        text = default.strip()
+        if text == "none":
+            assert defaults == [], "%s %s: documented with no default, read with %r" % (section, name, defaults)
+            continue
+        expected = context[text] if text in context else documented_value(text)
+        if expected == '""':
+            expected = ""
+        if name == "costmaps":
+            expected = yaml.safe_load(expected)
+        if name in context:
+            assert context[name] == expected, "%s %s: documented %s, the code uses %r" % (section, name, default,
+                                                                                        context[name])
+            continue
+        assert any(d == expected and type(d) is type(expected) or (type(d), type(expected)) == (int, float) and
+                   d == expected for d in defaults), \
+            "%s %s: documented default %s, the code reads it with %r" % (section, name, default, defaults)
 
 
 def documented_value(text):

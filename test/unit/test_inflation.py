@@ -10,10 +10,15 @@
   envelope kernel `inflate_distance_transform`, and the table that lets it
   use squared distances (`build_cost_by_squared_distance`), whose refusal
   sends the layer back to the envelope.
+* the layer in distance_transform mode, on each of its three paths (serial
+  banded, parallel banded, the envelope for r > 127), against a plain numpy
+  computation of the nearest seed's distance and costmap_2d's cost formula.
 
 The costs of reference mode are also checked against the plain-Python
 transcription by test_inflation_layer.py, which runs the default path.
 """
+
+import math
 
 import numpy as np
 import pytest
@@ -24,7 +29,7 @@ from costmap_2d_py.layered_costmap import LayeredCostmap
 from costmap_2d_py.layers.inflation_layer import InflationLayer
 from costmap_2d_py.host import InMemoryHost
 
-from test_inflation_layer import python_inflate
+from test_inflation_layer import python_cost, python_inflate
 
 
 def _tables(r, resolution=0.05, inscribed=0.3, factor=10.0):
@@ -160,6 +165,34 @@ def test_banded_transform_equals_the_envelope_on_random_maps():
         assert np.array_equal(envelope, parallel), trial
 
 
+def nearest_seed_costs(grid, seed_window, r, resolution, inscribed_radius, weight, inflate_unknown):
+    """What distance_transform mode must leave, computed here from costmap_2d's definitions alone: every
+    cell whose nearest LETHAL cell of `seed_window` (x0, y0, x1, y1) lies at hypot(dx, dy) <= r cells gets
+    InflationLayer::computeCost of that distance (test_inflation_layer.py's plain-Python transcription),
+    written with updateCosts' rule for unknown cells."""
+    h, w = grid.shape
+    nearest = np.full((h, w), np.inf)
+    x0, y0, x1, y1 = seed_window
+    for sy, sx in zip(*np.nonzero(grid[y0:y1, x0:x1] == LETHAL_OBSTACLE)):
+        sy, sx = int(sy) + y0, int(sx) + x0
+        ya, yb, xa, xb = max(0, sy - r), min(h, sy + r + 1), max(0, sx - r), min(w, sx + r + 1)
+        d = np.hypot(np.arange(xa, xb)[None, :] - float(sx), np.arange(ya, yb)[:, None] - float(sy))
+        np.minimum(nearest[ya:yb, xa:xb], d, out=nearest[ya:yb, xa:xb])
+
+    out = grid.copy()
+    within = nearest <= r
+    distances, where = np.unique(nearest[within], return_inverse=True)
+    cost = np.zeros((h, w), dtype=np.int64)
+    cost[within] = np.array([python_cost(float(d), resolution, inscribed_radius, weight) for d in distances],
+                            dtype=np.int64)[where]
+    old = grid.astype(np.int64)
+    unknown = old == NO_INFORMATION
+    take = within & np.where(unknown, (cost > 0) if inflate_unknown else (cost >= INSCRIBED_INFLATED_OBSTACLE),
+                             cost > old)
+    out[take] = cost[take]
+    return out
+
+
 def _dt_layer(size_x, size_y, resolution, radius, inflate_unknown=False):
     host = InMemoryHost("/")
     ns = "/t/costmap/inflation"
@@ -181,11 +214,12 @@ def _dt_layer(size_x, size_y, resolution, radius, inflate_unknown=False):
     ((700, 420), (0, 0, 700, 420), 0.55, True),      # > 250 000 cells: parallel banded
     ((300, 260), (10, 20, 290, 250), 1.31, False),   # r = 131 > 127: the envelope
 ])
-def test_layer_distance_transform_paths_equal_the_envelope(size, window, radius, banded):
+def test_layer_distance_transform_paths_give_the_nearest_seed_costs(size, window, radius, banded):
     rng = np.random.default_rng(size[0])
     size_x, size_y = size
     layers, layer = _dt_layer(size_x, size_y, 0.01, radius, inflate_unknown=True)
-    r = layer.cell_inflation_radius
+    r = int(math.ceil(radius / 0.01))  # costmap_2d's cellDistance
+    assert layer.cell_inflation_radius == r
     assert (layer._cost_by_d2 is not None) == banded
     grid = _random_map(rng, size_y, size_x)
     grid[grid == LETHAL_OBSTACLE] = 0
@@ -193,8 +227,8 @@ def test_layer_distance_transform_paths_equal_the_envelope(size, window, radius,
     master = layers.get_costmap()
     master.costmap[:, :] = grid
     layer.update_costs(master, *window)
+    # updateCosts grows the window by the radius for its seeds; the footprint's inscribed radius is 0.1 m
     grown = (max(0, window[0] - r), max(0, window[1] - r), min(size_x, window[2] + r), min(size_y, window[3] + r))
-    expected = grid.ravel().copy()
-    kernels.inflate_distance_transform(expected, size_x, size_y, *grown, r, layer._bin_table, layer.cached_costs, True)
-    assert np.array_equal(master.costmap.ravel(), expected)
+    expected = nearest_seed_costs(grid, grown, r, 0.01, 0.1, 3.0, True)
+    assert np.array_equal(master.costmap, expected)
     assert np.count_nonzero(master.costmap != grid) > 100

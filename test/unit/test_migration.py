@@ -11,14 +11,16 @@ from costmap_2d_py.host import InMemoryHost
 from costmap_2d_py.ros import migration
 
 NS = "/costmap_node/costmap"
-PRE_HYDRO_YAML = "/work/shared/conformance/cases/pre_hydro/params.yaml"
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+PRE_HYDRO_YAML = os.path.join(REPO, "test", "data", "conformance", "pre_hydro", "params.yaml")
 
 FOOTPRINT = [[-0.325, -0.325], [-0.325, 0.325], [0.325, 0.325], [0.46, 0.0], [0.325, -0.325]]
 LASER = {"sensor_frame": "base_laser", "data_type": "LaserScan", "topic": "scan", "marking": True,
          "clearing": True, "expected_update_rate": 0.4, "observation_persistence": 0.0}
 
-# The pre_hydro conformance case's costmap parameters, inline so that the test
-# runs from a plain clone (test_pre_hydro_yaml_matches_inline checks the copy).
+# The pre_hydro conformance case's costmap parameters, inline so that the
+# expectations below read against them (test_pre_hydro_yaml_matches_inline
+# checks them against the case's params.yaml shipped in test/data).
 PRE_HYDRO = {
     "global_frame": "map", "robot_base_frame": "base_link", "update_frequency": 5.0,
     "publish_frequency": 2.0, "static_map": True, "rolling_window": False, "map_type": "costmap",
@@ -43,7 +45,6 @@ def costmap_tree(host):
     return host.params.get(NS)
 
 
-@pytest.mark.skipif(not os.path.exists(PRE_HYDRO_YAML), reason="shared conformance cases not on this machine")
 def test_pre_hydro_yaml_matches_inline():
     with open(PRE_HYDRO_YAML) as handle:
         data = yaml.safe_load(handle)

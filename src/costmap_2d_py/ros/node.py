@@ -42,6 +42,14 @@ def parse_costmap_names(value):
     return names
 
 
+def costmap_names(host, command_line=None):
+    """The costmaps to run: --costmaps when given, else the node's private
+    parameter ~costmaps (default ["costmap"]); ValueError for bad names."""
+    if command_line is not None:
+        return parse_costmap_names(command_line)
+    return parse_costmap_names(host.get_param("costmaps", list(DEFAULT_COSTMAPS)))
+
+
 def build_parser():
     parser = argparse.ArgumentParser(
         prog="node",
@@ -78,10 +86,7 @@ def main(argv=None):
     rospy.init_node(NODE_NAME, argv=argv)
     host = RosHost()
     try:
-        if args.costmaps is not None:
-            names = parse_costmap_names(args.costmaps)
-        else:
-            names = parse_costmap_names(host.get_param("costmaps", list(DEFAULT_COSTMAPS)))
+        names = costmap_names(host, args.costmaps)
     except ValueError as exc:
         rospy.logfatal("costmap_2d_py node: %s" % exc)
         return 2
