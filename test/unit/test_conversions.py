@@ -282,3 +282,11 @@ def test_point_cloud_light_message_serializes_like_genpy():
     back.deserialize(packed.getvalue())
     assert [(p.x, p.y, p.z) for p in back.points] == [tuple(p) for p in points.tolist()]
     assert back.header.frame_id == "odom" and back.channels == []
+
+
+def test_time_from_ns_is_exact():
+    assert conversions.time_from_ns(1000 * 10 ** 9 + 1) == genpy.Time(1000, 1)
+    assert conversions.time_from_ns(999999999) == genpy.Time(0, 999999999)
+    # no float on the way: a stamp beyond float64's nanosecond precision stays exact
+    t = conversions.time_from_ns(1766000000123456789)
+    assert (t.secs, t.nsecs) == (1766000000, 123456789) and t.to_nsec() == 1766000000123456789

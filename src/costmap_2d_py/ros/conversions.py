@@ -51,6 +51,12 @@ def to_time(stamp):
     return genpy.Time(int(whole), nsecs)
 
 
+def time_from_ns(t_ns):
+    """int nanoseconds -> genpy.Time, exactly."""
+    t_ns = int(t_ns)
+    return genpy.Time(t_ns // _NS_PER_S, t_ns % _NS_PER_S)
+
+
 def to_sec(stamp):
     """A Time-like or float seconds -> float seconds."""
     if hasattr(stamp, "secs") and hasattr(stamp, "nsecs"):

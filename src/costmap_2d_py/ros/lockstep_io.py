@@ -21,6 +21,8 @@ from rosgraph_msgs.msg import Clock
 from rospy.numpy_msg import numpy_msg
 from tf2_msgs.msg import TFMessage
 
+from .conversions import time_from_ns
+
 NS_PER_S = 10 ** 9
 OCCUPANCY_GRID = "nav_msgs/OccupancyGrid"
 OCCUPANCY_GRID_UPDATE = "map_msgs/OccupancyGridUpdate"
@@ -40,10 +42,6 @@ def shutdown(reason):
 def own_arguments(argv):
     """The command line without ROS's remappings and special arguments (rospy.myargv)."""
     return rospy.myargv(argv)
-
-
-def ros_time(t_ns):
-    return rospy.Time(int(t_ns) // NS_PER_S, int(t_ns) % NS_PER_S)
 
 
 def stamp_ns(stamp):
@@ -197,7 +195,7 @@ class LockstepWire:
         self._pubs[event.topic].publish(self._classes[event.topic](event.data))
 
     def set_clock(self, t_ns):
-        self._clock_pub.publish(Clock(clock=ros_time(t_ns)))
+        self._clock_pub.publish(Clock(clock=time_from_ns(t_ns)))
 
     @staticmethod
     def first_transforms(events, t0_ns):
@@ -219,7 +217,7 @@ class LockstepWire:
         if not transforms or "/tf" not in self._pubs:
             return
         for ts in transforms:
-            ts.header.stamp = ros_time(t_ns)
+            ts.header.stamp = time_from_ns(t_ns)
         buff = io.BytesIO()
         TFMessage(transforms=transforms).serialize(buff)
         self._pubs["/tf"].publish(self._classes["/tf"](buff.getvalue()))

@@ -12,7 +12,7 @@ import tf2_py
 
 from .. import host as host_mod
 from ..host import InMemoryHost
-from .conversions import transform_from_msg
+from .conversions import time_from_ns, transform_from_msg
 
 TF_TOPICS = ("/tf", "/tf_static")
 NS_PER_S = 10 ** 9
@@ -86,5 +86,5 @@ class ReplayHost(InMemoryHost):
         the robot standing at its first pose."""
         for ts in transforms:
             restamped = copy.deepcopy(ts)
-            restamped.header.stamp = genpy.Time(t_ns // NS_PER_S, t_ns % NS_PER_S)
+            restamped.header.stamp = time_from_ns(t_ns)
             self.transforms.buffer.set_transform(restamped, "replay")

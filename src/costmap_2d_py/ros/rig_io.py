@@ -17,7 +17,7 @@ from rospy.numpy_msg import numpy_msg
 from sensor_msgs.msg import LaserScan, PointCloud2, PointField
 from tf2_msgs.msg import TFMessage
 
-NS_PER_S = 10 ** 9
+from .conversions import time_from_ns
 
 
 def own_arguments(argv):
@@ -25,16 +25,11 @@ def own_arguments(argv):
     return rospy.myargv(argv)
 
 
-def ros_time(t_ns):
-    """int nanoseconds -> rospy.Time."""
-    return rospy.Time(int(t_ns) // NS_PER_S, int(t_ns) % NS_PER_S)
-
-
 def transform_stamped(parent, child, t_ns, xyz, quaternion):
     """A geometry_msgs/TransformStamped from a translation and an (x, y, z, w) quaternion."""
     t = TransformStamped()
     t.header.frame_id = parent
-    t.header.stamp = ros_time(t_ns)
+    t.header.stamp = time_from_ns(t_ns)
     t.child_frame_id = child
     t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = (float(v) for v in xyz)
     (t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z,
@@ -50,7 +45,7 @@ def cloud_message(points, frame_id, t_ns):
     packed[:, :, :3] = points
     msg = numpy_msg(PointCloud2)()
     msg.header.frame_id = frame_id
-    msg.header.stamp = ros_time(t_ns)
+    msg.header.stamp = time_from_ns(t_ns)
     msg.height, msg.width = height, width
     msg.fields = [PointField(name=n, offset=4 * i, datatype=PointField.FLOAT32, count=1)
                   for i, n in enumerate("xyz")]
@@ -139,13 +134,13 @@ class SimRobotNode(_RigNode):
                                     for parent, child, xyz, q in transforms])
 
     def publish_clock(self, t_ns):
-        self._clock_pub.publish(Clock(clock=ros_time(t_ns)))
+        self._clock_pub.publish(Clock(clock=time_from_ns(t_ns)))
 
     def publish_odometry(self, frame, child, t_ns, x, y, quaternion, v, w):
         """odom -> base on /tf, and the same pose (with the twist) as nav_msgs/Odometry."""
         self._tf_pub.publish(TFMessage([transform_stamped(frame, child, t_ns, (x, y, 0.0), quaternion)]))
         odom = Odometry()
-        odom.header.frame_id, odom.header.stamp, odom.child_frame_id = frame, ros_time(t_ns), child
+        odom.header.frame_id, odom.header.stamp, odom.child_frame_id = frame, time_from_ns(t_ns), child
         odom.pose.pose.position.x, odom.pose.pose.position.y = x, y
         (odom.pose.pose.orientation.x, odom.pose.pose.orientation.y, odom.pose.pose.orientation.z,
          odom.pose.pose.orientation.w) = quaternion
@@ -155,7 +150,7 @@ class SimRobotNode(_RigNode):
     def publish_scan(self, frame, t_ns, laser, scan_time, ranges):
         """A LaserScan of `laser`'s geometry (a sim.world.LaserModel) with `ranges` (float32)."""
         scan = numpy_msg(LaserScan)()
-        scan.header.frame_id, scan.header.stamp = frame, ros_time(t_ns)
+        scan.header.frame_id, scan.header.stamp = frame, time_from_ns(t_ns)
         scan.angle_min, scan.angle_max = laser.angle_min, laser.angle_max
         scan.angle_increment = laser.angle_increment
         scan.time_increment = 0.0
