@@ -33,6 +33,9 @@ from costmap_2d_py.host import quaternion_to_yaw
 from costmap_2d_py.ros.costmap_2d_ros import Costmap2DROS, duration_ns, pose_from_transform
 from costmap_2d_py.ros.plugin_loader import ClassLoader, PluginError
 
+import interleave
+from interleave import PausePoint, WatchedRLock
+
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 F32 = lambda v: float(np.float32(v))  # noqa: E731  a double stored in a C++ float
 
@@ -663,3 +666,43 @@ def test_zero_update_frequency_runs_no_loop_and_start_returns():
         assert host.publication("/costmap_node/costmap/footprint").messages == []
     finally:
         cm.shutdown()
+
+
+# --------------------------------------------------------------------------
+# Races (issue 13.2): each test holds one thread at the critical point and
+# lets the conflicting one run; see interleave.py. The locks and their order
+# are in costmap_2d_ros.py's module docstring.
+
+
+def _update_threads(costmap):
+    return [t for t in threading.enumerate() if t.name == "%s_map_update" % costmap.name and t.is_alive()]
+
+
+def test_reconfigure_waiting_on_shutdown_does_not_restart_the_update_loop(monkeypatch):
+    """A reconfigure that waits for the configuration lock while shutdown()
+    stops the loop must not start the loop again once it gets the lock."""
+    RecordingLayer.instances = []
+    cm, host = make_costmap({"plugins": [{"name": "rec", "type": "recording"}], "update_frequency": 5.0},
+                            update_loop=True)
+    assert cm._update_thread is not None
+    lock = cm._configuration_lock = WatchedRLock()
+    stop_loop = cm._stop_update_loop
+    waiting = []
+
+    def stop_with_a_reconfigure_waiting():
+        # shutdown() holds the configuration lock here; a reconfigure request arrives
+        if not waiting and threading.current_thread() is threading.main_thread():
+            request = interleave.start(lambda: cm.update_configuration({"transform_tolerance": 0.5}),
+                                       "reconfigure request")
+            waiting.append(request)
+            assert lock.wait_blocked_or_done(request), "the reconfigure did not wait for shutdown's lock"
+        stop_loop()
+
+    monkeypatch.setattr(cm, "_stop_update_loop", stop_with_a_reconfigure_waiting)
+    try:
+        cm.shutdown()
+        waiting[0].finish()
+        assert cm._update_thread is None and _update_threads(cm) == [], \
+            "the reconfigure restarted the update loop after shutdown"
+    finally:
+        stop_loop()

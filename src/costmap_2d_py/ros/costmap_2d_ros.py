@@ -42,6 +42,25 @@ Without it (InMemoryHost, ReplayHost) nothing runs by itself: the caller
 steps `update_map()` and `publish_step()` in its own clock, which is how the
 offline replay reproduces the node cycle for cycle.
 
+Locks, and the one order they are taken in (a thread holding a lock takes
+only locks further down the list; every lock is re-entrant):
+
+ 1. `Costmap2DROS._configuration_lock`: the costmap's configuration (the
+    tolerance and frequencies, the footprint padding, the unpadded and
+    padded footprints, old_config), the life of the update loop thread and
+    `_shut_down`. Taken by reconfigure (Costmap2D.cfg) and shutdown. Never
+    taken by the update loop thread: reconfigure and shutdown join that
+    thread while they hold it.
+ 2. the master grid's mutex, `layered_costmap.get_costmap().get_mutex()`:
+    everything an update cycle reads or writes. Held by a whole cycle (both
+    passes), and by whatever must land between two cycles: resize_map,
+    set_footprint, the static layer's map callbacks, the publisher.
+ 3. a layer's own locks (`CostmapLayer.get_mutex()`, the inflation layer's
+    `inflation_access`).
+ 4. leaf locks, under which nothing else is taken: observation buffers,
+    the obstacle layer's transform gates, the publisher's window, the
+    host's (subscriptions, logging).
+
 rospy is never imported by this module; RosHost is only imported when no
 host is given.
 """
@@ -195,7 +214,8 @@ class Costmap2DROS:
         self.stopped = False
         self.robot_stopped = False
         self.old_config = None
-        self._configuration_lock = threading.RLock()
+        self._configuration_lock = threading.RLock()  # lock 1 of the module docstring's order
+        self._shut_down = False  # set by shutdown(): no reconfigure restarts the loop after it
         self._update_thread = None
         self._update_stop = threading.Event()
         self._movement_thread = None
@@ -310,6 +330,10 @@ class Costmap2DROS:
         grid (unless a layer locked its size), re-pad and re-derive the
         footprint, restart the loop."""
         with self._configuration_lock:
+            if self._shut_down:
+                # a request that waited for shutdown() to release the lock
+                self.host.debug("%s: ignoring a reconfigure after shutdown" % self.name)
+                return
             self.transform_tolerance = float(config["transform_tolerance"])
             self._stop_update_loop()
             map_update_frequency = float(config["update_frequency"])
@@ -596,6 +620,7 @@ class Costmap2DROS:
             self._movement_thread.join()
         self._movement_thread = None
         with self._configuration_lock:
+            self._shut_down = True
             self._stop_update_loop()
         for server in [self._reconfigure_server] + self._layer_servers:
             if server is not None:
