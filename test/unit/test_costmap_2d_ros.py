@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from costmap_2d_py import cost_values
+from costmap_2d_py import footprint as footprint_module
 from costmap_2d_py.host import (
     ConnectivityException,
     ExtrapolationException,
@@ -706,3 +707,85 @@ def test_reconfigure_waiting_on_shutdown_does_not_restart_the_update_loop(monkey
             "the reconfigure restarted the update loop after shutdown"
     finally:
         stop_loop()
+
+
+def _polygon_message(points):
+    return NS(points=[NS(x=float(x), y=float(y), z=0.0) for x, y in points])
+
+
+def test_footprint_message_during_a_padding_reconfigure_is_kept(monkeypatch):
+    """A footprint from the topic that lands while a padding reconfigure
+    re-pads the current footprint must not be lost to the old one."""
+    RecordingLayer.instances = []
+    cm, _ = make_costmap({"plugins": [{"name": "rec", "type": "recording"}], "footprint_padding": 0.0,
+                          "footprint": "[[0.3, 0.2], [-0.3, 0.2], [-0.3, -0.2], [0.3, -0.2]]"})
+    cm._configuration_lock = lock = WatchedRLock()
+    new = np.array([[0.5, 0.25], [-0.5, 0.25], [-0.5, -0.25], [0.5, -0.25]])
+    padding = F32(0.1)
+    pause = PausePoint()
+    real_pad = footprint_module.pad_footprint
+
+    def pad(points, amount):
+        # the reconfigure has read the footprint it re-pads: hold it here
+        if threading.current_thread().name == "padding reconfigure" and amount == padding:
+            pause.reached()
+        return real_pad(points, amount)
+
+    monkeypatch.setattr(footprint_module, "pad_footprint", pad)
+    request = interleave.start(lambda: cm.update_configuration({"footprint_padding": 0.1}), "padding reconfigure")
+    pause.wait_arrived(request)
+    message = interleave.start(lambda: cm.set_unpadded_robot_footprint_polygon(_polygon_message(new)),
+                               "footprint message")
+    lock.wait_blocked_or_done(message)
+    pause.release()
+    request.finish()
+    message.finish()
+
+    expected = np.sign(new) * (np.abs(new) + padding)  # every coordinate moved `padding` off the axes
+    np.testing.assert_array_equal(cm.get_unpadded_robot_footprint(), new)
+    np.testing.assert_array_equal(cm.get_robot_footprint(), expected)
+    np.testing.assert_array_equal(cm.get_layered_costmap().get_footprint(), expected)
+
+
+class FootprintRecordingLayer(RecordingLayer):
+    """Keeps the footprint the cost pass of the last cycle saw."""
+
+    def update_costs(self, master_grid, min_i, min_j, max_i, max_j):
+        self.cycle_footprint = self.get_footprint().copy()
+
+
+def test_published_footprint_is_the_one_the_cycle_used(monkeypatch):
+    """A footprint message that arrives during an update cycle applies from
+    the next cycle on; the cycle publishes the footprint its layers used."""
+    RecordingLayer.instances = []
+    cm, host = make_costmap({"plugins": [{"name": "rec", "type": "fp"}], "footprint_padding": 0.0,
+                             "footprint": "[[0.3, 0.2], [-0.3, 0.2], [-0.3, -0.2], [0.3, -0.2]]"},
+                            loader=FakeLoader(fp=FootprintRecordingLayer))
+    layer = RecordingLayer.instances[-1]
+    before = cm.get_robot_footprint()
+    master = cm.get_costmap()
+    master._access = mutex = WatchedRLock()
+    pause = PausePoint()
+    real_reset = master.reset_map
+
+    def reset_between_the_passes(*window):
+        if threading.current_thread().name == "update cycle":
+            pause.reached()
+        return real_reset(*window)
+
+    monkeypatch.setattr(master, "reset_map", reset_between_the_passes)
+    cycle = interleave.start(cm.update_map, "update cycle")
+    pause.wait_arrived(cycle)
+    message = interleave.start(
+        lambda: cm.set_unpadded_robot_footprint_polygon(_polygon_message([[0.5, 0.25], [-0.5, 0.25], [-0.5, -0.25]])),
+        "footprint message")
+    mutex.wait_blocked_or_done(message)
+    pause.release()
+    assert cycle.finish() is True
+    message.finish()
+
+    np.testing.assert_array_equal(layer.cycle_footprint, before)
+    x, y, yaw, _ = cm.get_robot_pose()
+    published = host.publication("/costmap_node/costmap/footprint").messages[-1]
+    points = np.array([(p.x, p.y) for p in published.polygon.points], dtype=np.float32)
+    np.testing.assert_array_equal(points, footprint_module.transform_footprint_polygon(x, y, yaw, layer.cycle_footprint))

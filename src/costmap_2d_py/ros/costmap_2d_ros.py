@@ -48,13 +48,17 @@ only locks further down the list; every lock is re-entrant):
  1. `Costmap2DROS._configuration_lock`: the costmap's configuration (the
     tolerance and frequencies, the footprint padding, the unpadded and
     padded footprints, old_config), the life of the update loop thread and
-    `_shut_down`. Taken by reconfigure (Costmap2D.cfg) and shutdown. Never
+    `_shut_down`. Taken by reconfigure (Costmap2D.cfg), by every change of
+    footprint (set_unpadded_robot_footprint: the footprint topic's
+    callback, the reconfigure's re-padding) and by shutdown. Never
     taken by the update loop thread: reconfigure and shutdown join that
     thread while they hold it.
  2. the master grid's mutex, `layered_costmap.get_costmap().get_mutex()`:
     everything an update cycle reads or writes. Held by a whole cycle (both
-    passes), and by whatever must land between two cycles: resize_map,
-    set_footprint, the static layer's map callbacks, the publisher.
+    passes, and the read of the footprint it publishes), and by whatever
+    must land between two cycles: resize_map, the swap of the padded
+    footprint (set_footprint), the static layer's map callbacks, the
+    publisher.
  3. a layer's own locks (`CostmapLayer.get_mutex()`, the inflation layer's
     `inflation_access`).
  4. leaf locks, under which nothing else is taken: observation buffers,
@@ -394,11 +398,19 @@ class Costmap2DROS:
     # -- footprint -----------------------------------------------------------------
     def set_unpadded_robot_footprint(self, points):
         """Set the footprint ((N, 2) metres, robot frame) before padding; the
-        padded one goes to the LayeredCostmap."""
+        padded one goes to the LayeredCostmap.
+
+        Under the configuration lock, so that a reconfigure re-padding the
+        current footprint cannot overwrite one arriving from the topic; the
+        padded footprint is swapped under the master grid's mutex, so that
+        an update cycle publishes the footprint its layers used."""
         unpadded = footprint_mod.as_footprint(points)
-        self.unpadded_footprint = unpadded
-        self.padded_footprint = footprint_mod.pad_footprint(unpadded, self.footprint_padding)
-        self.layered_costmap.set_footprint(self.padded_footprint)
+        with self._configuration_lock:
+            padded = footprint_mod.pad_footprint(unpadded, self.footprint_padding)
+            with self.layered_costmap.get_costmap().get_mutex():
+                self.unpadded_footprint = unpadded
+                self.padded_footprint = padded
+                self.layered_costmap.set_footprint(padded)
 
     def set_unpadded_robot_footprint_polygon(self, polygon):
         """geometry_msgs/Polygon callback (any object with .points of x, y).
@@ -484,8 +496,10 @@ class Costmap2DROS:
         if pose is None:
             return False
         x, y, yaw, _ = pose
-        self.layered_costmap.update_map(x, y, yaw)
-        points = footprint_mod.transform_footprint_polygon(x, y, yaw, self.padded_footprint)
+        with self.layered_costmap.get_costmap().get_mutex():
+            self.layered_costmap.update_map(x, y, yaw)
+            footprint = self.padded_footprint  # the one this cycle's layers used
+        points = footprint_mod.transform_footprint_polygon(x, y, yaw, footprint)
         self.footprint_pub.publish(_polygon_stamped(self.global_frame, self.host.now(), points))
         self.initialized = True
         return True
