@@ -51,6 +51,11 @@ class WatchedRLock:
         self.release()
         return False
 
+    def is_waiting(self, thread):
+        """Whether `thread` is blocked on this lock now."""
+        with self._state:
+            return thread.ident in self._waiting
+
     def wait_blocked_or_done(self, thread):
         """Block until `thread` waits for this lock (True) or has ended (False)."""
         deadline = time.monotonic() + SAFETY_NET_S
@@ -83,6 +88,10 @@ class PausePoint:
         if not self._go.wait(SAFETY_NET_S):
             raise AssertionError("PausePoint was never released")
 
+    @property
+    def arrived(self):
+        return self._arrived.is_set()
+
     def wait_arrived(self, thread=None):
         """Block until a thread is held here; if `thread` ends first, fail."""
         deadline = time.monotonic() + SAFETY_NET_S
@@ -94,6 +103,18 @@ class PausePoint:
 
     def release(self):
         self._go.set()
+
+
+def wait_for_one(**conditions):
+    """Block until one of the named predicates holds; return its name."""
+    deadline = time.monotonic() + SAFETY_NET_S
+    while True:
+        for name, holds in conditions.items():
+            if holds():
+                return name
+        if time.monotonic() > deadline:
+            raise AssertionError("none of %s came to hold: a deadlock?" % ", ".join(conditions))
+        time.sleep(_POLL_S)
 
 
 class Worker(threading.Thread):

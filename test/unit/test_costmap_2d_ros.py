@@ -29,6 +29,8 @@ from costmap_2d_py.host import (
     yaw_to_quaternion,
 )
 from costmap_2d_py.layer import Layer
+from costmap_2d_py.layers.obstacle_layer import ObstacleLayer
+from costmap_2d_py.observation import Observation
 from costmap_2d_py.ros import reconfigure
 from costmap_2d_py.host import quaternion_to_yaw
 from costmap_2d_py.ros.costmap_2d_ros import Costmap2DROS, duration_ns, pose_from_transform
@@ -789,3 +791,67 @@ def test_published_footprint_is_the_one_the_cycle_used(monkeypatch):
     published = host.publication("/costmap_node/costmap/footprint").messages[-1]
     points = np.array([(p.x, p.y) for p in published.polygon.points], dtype=np.float32)
     np.testing.assert_array_equal(points, footprint_module.transform_footprint_polygon(x, y, yaw, layer.cycle_footprint))
+
+
+class SnapshotLayer(RecordingLayer):
+    """Last in the plugin list: keeps the master grid as each cycle leaves it."""
+
+    def update_costs(self, master_grid, min_i, min_j, max_i, max_j):
+        self.snapshot = master_grid.costmap.copy()
+
+
+def _pause_between_the_passes(monkeypatch, master, thread_name):
+    """Hold the thread called `thread_name` where LayeredCostmap.update_map
+    has run every bounds pass and not yet reset the window for the cost pass."""
+    pause = PausePoint()
+    real_reset = master.reset_map
+
+    def reset_map(*window):
+        if threading.current_thread().name == thread_name:
+            pause.reached()
+        return real_reset(*window)
+
+    monkeypatch.setattr(master, "reset_map", reset_map)
+    return pause
+
+
+def test_reset_layers_lands_between_two_update_cycles(monkeypatch):
+    """reset_layers() resets the master grid and every layer with no update
+    cycle in between: a cycle that starts meanwhile waits, and merges what
+    its own bounds pass marked."""
+    RecordingLayer.instances = []
+    cm, _ = make_costmap({"plugins": [{"name": "obstacles", "type": "obstacle"}, {"name": "probe", "type": "probe"}]},
+                         loader=FakeLoader(obstacle=ObstacleLayer, probe=SnapshotLayer))
+    obstacles, probe = cm.get_layered_costmap().get_plugins()
+    # a point 2 m right of and 2 m above the robot (at (1, 2)): cell (60, 80) of the 0.05 m grid
+    obstacles.add_static_observation(Observation((1.0, 2.0, 0.5), [[3.01, 4.01, 0.5]], 10.0, 10.0), True, False)
+    master = cm.get_costmap()
+    master._access = mutex = WatchedRLock()
+    # reset_layers is held once the master grid is reset, before the layers are
+    reset_pause = PausePoint()
+    real_reset = master.reset_map
+
+    def reset_map(*window):
+        real_reset(*window)
+        if threading.current_thread().name == "reset_layers":
+            reset_pause.reached()
+
+    monkeypatch.setattr(master, "reset_map", reset_map)
+    reset = interleave.start(cm.reset_layers, "reset_layers")
+    reset_pause.wait_arrived(reset)
+    # a cycle starts: it runs its bounds pass (then is held before the cost
+    # pass), or it waits for the mutex reset_layers holds
+    cycle_pause = PausePoint()
+    probe.update_bounds = lambda *args: (cycle_pause.reached(), RecordingLayer.update_bounds(probe, *args))[1]
+    cycle = interleave.start(cm.update_map, "update cycle")
+    interleave.wait_for_one(held_in_the_cycle=lambda: cycle_pause.arrived,
+                            waiting_for_the_mutex=lambda: mutex.is_waiting(cycle))
+    reset_pause.release()
+    reset.finish()
+    cycle_pause.release()
+    assert cycle.finish() is True
+
+    assert probe.snapshot[80, 60] == cost_values.LETHAL_OBSTACLE, \
+        "the obstacle layer was reset between the bounds and the cost pass"
+    assert int(np.count_nonzero(probe.snapshot == cost_values.LETHAL_OBSTACLE)) == 1
+    assert obstacles.costmap[80, 60] == cost_values.LETHAL_OBSTACLE

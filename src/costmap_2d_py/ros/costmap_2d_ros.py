@@ -57,8 +57,8 @@ only locks further down the list; every lock is re-entrant):
     everything an update cycle reads or writes. Held by a whole cycle (both
     passes, and the read of the footprint it publishes), and by whatever
     must land between two cycles: resize_map, the swap of the padded
-    footprint (set_footprint), the static layer's map callbacks, the
-    publisher.
+    footprint (set_footprint), reset_layers, the static layer's map
+    callbacks, the publisher.
  3. a layer's own locks (`CostmapLayer.get_mutex()`, the inflation layer's
     `inflation_access`).
  4. leaf locks, under which nothing else is taken: observation buffers,
@@ -620,11 +620,14 @@ class Costmap2DROS:
         self._wait_initialized()
 
     def reset_layers(self):
-        """Clear the master grid to its default value and reset every layer."""
+        """Clear the master grid to its default value and reset every layer,
+        under the master grid's mutex (as the reference): between two update
+        cycles, never inside one."""
         top = self.layered_costmap.get_costmap()
-        top.reset_map(0, 0, top.get_size_in_cells_x(), top.get_size_in_cells_y())
-        for plugin in self.layered_costmap.get_plugins():
-            plugin.reset()
+        with top.get_mutex():
+            top.reset_map(0, 0, top.get_size_in_cells_x(), top.get_size_in_cells_y())
+            for plugin in self.layered_costmap.get_plugins():
+                plugin.reset()
 
     def shutdown(self):
         """Stop the threads and the servers and drop the topics (the
