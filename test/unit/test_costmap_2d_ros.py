@@ -29,7 +29,9 @@ from costmap_2d_py.host import (
     yaw_to_quaternion,
 )
 from costmap_2d_py.layer import Layer
+from costmap_2d_py.layers.inflation_layer import InflationLayer
 from costmap_2d_py.layers.obstacle_layer import ObstacleLayer
+from costmap_2d_py.layers.static_layer import StaticLayer
 from costmap_2d_py.observation import Observation
 from costmap_2d_py.ros import reconfigure
 from costmap_2d_py.host import quaternion_to_yaw
@@ -37,6 +39,7 @@ from costmap_2d_py.ros.costmap_2d_ros import Costmap2DROS, duration_ns, pose_fro
 from costmap_2d_py.ros.plugin_loader import ClassLoader, PluginError
 
 import interleave
+from costmap_test_helpers import ten_by_ten_map
 from interleave import PausePoint, WatchedRLock
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -855,3 +858,82 @@ def test_reset_layers_lands_between_two_update_cycles(monkeypatch):
         "the obstacle layer was reset between the bounds and the cost pass"
     assert int(np.count_nonzero(probe.snapshot == cost_values.LETHAL_OBSTACLE)) == 1
     assert obstacles.costmap[80, 60] == cost_values.LETHAL_OBSTACLE
+
+
+class _LayerServers:
+    """Stands in for RosHost.reconfigure_server: the costmap's own cfg is
+    served as on an offline host; a layer's callback is kept, to be called
+    as the dynamic_reconfigure server's thread calls it."""
+
+    def __init__(self):
+        self.callbacks = {}
+
+    def install(self, monkeypatch):
+        servers = self
+
+        def reconfigure_server(host, cfg_name, callback):
+            if cfg_name == "Costmap2D":
+                return reconfigure.ParamReconfigure(reconfigure.COSTMAP_2D_FIELDS, host, callback)
+            servers.callbacks[host.namespace.rsplit("/", 1)[-1]] = callback
+            return NS(shutdown=lambda: None)
+
+        monkeypatch.setattr(InMemoryHost, "reconfigure_server", reconfigure_server, raising=False)
+
+
+_OBSTACLE_POINT = Observation((1.0, 2.0, 0.5), [[3.01, 4.01, 0.5]], 10.0, 10.0)
+
+
+def _layered_costmap_for(kind):
+    """(costmap params, loader) of a costmap whose layer `kind` is reconfigured."""
+    # the obstacle layer's point and the footprint give every cycle a window
+    plugins = {"obstacle": ["obstacles"], "inflation": ["obstacles", "inflation"],
+               "static": ["static", "obstacles"]}[kind]
+    types = {"obstacles": "obstacle", "inflation": "inflation", "static": "static"}
+    params = {"plugins": [{"name": name, "type": types[name]} for name in plugins]}
+    return params, FakeLoader(obstacle=ObstacleLayer, inflation=InflationLayer, static=StaticLayer)
+
+
+def _costmap_with_layer_servers(kind, servers):
+    params, loader = _layered_costmap_for(kind)
+    host = make_host(params)
+    host.publish("/map", ten_by_ten_map(), latch=True)
+    cm = Costmap2DROS("costmap", host, plugin_loader=loader)
+    for plugin in cm.get_layered_costmap().get_plugins():
+        if isinstance(plugin, ObstacleLayer):
+            plugin.add_static_observation(_OBSTACLE_POINT, True, False)
+    return cm, dict(servers.callbacks)
+
+
+@pytest.mark.parametrize("kind, layer_name, change", [
+    ("obstacle", "obstacles", {"enabled": False}),
+    ("inflation", "inflation", {"inflation_radius": 1.0, "cost_scaling_factor": 1.0}),
+    ("static", "static", {"enabled": False}),
+])
+def test_layer_reconfigure_lands_between_two_update_cycles(monkeypatch, kind, layer_name, change):
+    """A layer's dynamic_reconfigure request that arrives during an update
+    cycle takes effect from the next cycle: the cycle in progress gives the
+    grid of the configuration it began with (an undisturbed costmap's)."""
+    servers = _LayerServers()
+    servers.install(monkeypatch)
+    reference, reference_callbacks = _costmap_with_layer_servers(kind, servers)
+    cm, callbacks = _costmap_with_layer_servers(kind, servers)
+    assert reference.update_map() and cm.update_map()  # a first cycle, undisturbed
+
+    master = cm.get_costmap()
+    master._access = mutex = WatchedRLock()
+    pause = _pause_between_the_passes(monkeypatch, master, "update cycle")
+    cycle = interleave.start(cm.update_map, "update cycle")
+    pause.wait_arrived(cycle)
+    request = interleave.start(lambda: callbacks[layer_name](dict(change)), "%s reconfigure" % layer_name)
+    mutex.wait_blocked_or_done(request)
+    pause.release()
+    assert cycle.finish() is True
+    request.finish()
+
+    assert reference.update_map()
+    np.testing.assert_array_equal(master.costmap.astype(int), reference.get_costmap().costmap.astype(int),
+                                  err_msg="the %s reconfigure landed inside the update cycle" % layer_name)
+    # and the next cycle has the new configuration, as if it had come between the two
+    reference_callbacks[layer_name](dict(change))
+    assert reference.update_map() and cm.update_map()
+    np.testing.assert_array_equal(master.costmap.astype(int), reference.get_costmap().costmap.astype(int))

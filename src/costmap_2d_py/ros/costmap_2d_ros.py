@@ -57,8 +57,9 @@ only locks further down the list; every lock is re-entrant):
     everything an update cycle reads or writes. Held by a whole cycle (both
     passes, and the read of the footprint it publishes), and by whatever
     must land between two cycles: resize_map, the swap of the padded
-    footprint (set_footprint), reset_layers, the static layer's map
-    callbacks, the publisher.
+    footprint (set_footprint), reset_layers, every layer's reconfigure
+    (_layer_reconfigure_callback), the static layer's map callbacks, the
+    publisher.
  3. a layer's own locks (`CostmapLayer.get_mutex()`, the inflation layer's
     `inflation_access`).
  4. leaf locks, under which nothing else is taken: observation buffers,
@@ -324,8 +325,22 @@ class Costmap2DROS:
             # get a live server from here when there is one to talk to.
             cfg_name = layer_config_name(plugin)
             if server_factory is not None and cfg_name is not None:
-                layer_server = layer_host.reconfigure_server(cfg_name, plugin.reconfigure)
+                layer_server = layer_host.reconfigure_server(cfg_name, self._layer_reconfigure_callback(plugin))
                 self._layer_servers.append(layer_server)
+
+    def _layer_reconfigure_callback(self, plugin):
+        """The callback of a layer's dynamic_reconfigure server: the layer's
+        reconfigure under the master grid's mutex, so that new parameters
+        land between two update cycles, never between the bounds and the
+        cost pass of one (whatever the layer; the voxel layer takes the
+        mutex itself too)."""
+        master = self.layered_costmap.get_costmap()
+
+        def reconfigure_layer(config):
+            with master.get_mutex():
+                plugin.reconfigure(config)
+
+        return reconfigure_layer
 
     # -- dynamic_reconfigure ---------------------------------------------------------
     def reconfigure(self, config):
