@@ -60,9 +60,6 @@ _LOG_FUNCTIONS = {
     "fatal": rospy.logfatal,
 }
 
-# How many recent now() values remember their exact rospy.Time (see _to_rostime).
-_RECENT_STAMPS = 64
-
 
 def message_class(type_name, numpy=None):
     """The genpy class of "pkg/Type" (the numpy variant for NUMPY_TYPES, or
@@ -89,7 +86,21 @@ class _Shared:
         self.throttle = None
         self.advertised = {}  # resolved topic -> type name
         self.subscriptions = {}  # resolved topic -> [_RosSubscription]
-        self.recent_stamps = {}  # float seconds -> rospy.Time
+
+
+class RosNow(float):
+    """What RosHost.now() returns: float seconds (the host interface's
+    time) that also carry the exact rospy.Time read, `ros_time`, so that a
+    lookup at that stamp asks tf for exactly that time. Arithmetic on it
+    gives plain floats. Each reading carries its own time: nothing is shared
+    between the threads that read the clock."""
+
+    __slots__ = ("ros_time",)
+
+    def __new__(cls, seconds, ros_time=None):
+        reading = float.__new__(cls, seconds)
+        reading.ros_time = ros_time
+        return reading
 
 
 class _RosSubscription:
@@ -289,14 +300,14 @@ class RosHost(Host):
     def _to_rostime(self, stamp):
         if isinstance(stamp, rospy.Time):
             return stamp
+        exact = getattr(stamp, "ros_time", None)  # a RosNow
+        if exact is not None:
+            return exact
         if hasattr(stamp, "secs") and hasattr(stamp, "nsecs"):
             return rospy.Time(int(stamp.secs), int(stamp.nsecs))
         stamp = float(stamp)
         if stamp == 0.0:
             return rospy.Time(0)
-        exact = self._shared.recent_stamps.get(stamp)
-        if exact is not None:
-            return exact
         ns = int(round(stamp * 1e9))
         return rospy.Time(ns // 1000000000, ns % 1000000000)
 
@@ -334,14 +345,9 @@ class RosHost(Host):
     # -- clock -------------------------------------------------------------------
     def now(self):
         """ROS time in seconds (simulated under /use_sim_time), computed as
-        ros::Time::toSec does."""
+        ros::Time::toSec does; a RosNow, which keeps the exact time."""
         t = rospy.Time.now()
-        seconds = stamp_to_sec(t)
-        recent = self._shared.recent_stamps
-        if len(recent) >= _RECENT_STAMPS:
-            recent.clear()
-        recent[seconds] = t
-        return seconds
+        return RosNow(stamp_to_sec(t), t)
 
     def now_ns(self):
         """ROS time in integer nanoseconds, exact (no float round trip)."""
