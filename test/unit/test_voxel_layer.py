@@ -10,6 +10,7 @@ voxel_grid message.
 """
 
 import math
+import threading
 
 import numpy as np
 import pytest
@@ -19,7 +20,10 @@ from costmap_2d_py.host import InMemoryHost
 from costmap_2d_py.layered_costmap import LayeredCostmap
 from costmap_2d_py.layers.voxel_layer import VoxelLayer
 from costmap_2d_py.observation import Observation
-from costmap_2d_py.voxel_grid import FREE, MARKED, UNKNOWN
+from costmap_2d_py.voxel_grid import FREE, MARKED, UNKNOWN, VoxelGrid
+
+import interleave
+from interleave import PausePoint, WatchedRLock
 
 LAYER_NS = "/node/costmap/voxel"
 BIG = (1e30, 1e30, -1e30, -1e30)
@@ -492,3 +496,43 @@ def test_clear_non_lethal_window():
     assert layer.voxel_grid.get_data()[5 * 40 + 12] == 0
     layer.clear_non_lethal(1.05, 0.55, 0.4, 0.4, True)
     assert layer.get_cost(11, 6) == FREE_SPACE
+
+
+# -- races (issue 13.2; see test/unit/interleave.py) ------------------------------
+
+
+def test_clear_non_lethal_during_a_resize_waits_for_the_voxel_grid(monkeypatch):
+    """A resize changes the 2D grid and the voxel grid under the layer's
+    mutex: clear_non_lethal from another thread (a clearing service) runs
+    before or after both, never between them."""
+    _, layered, layer = make_layer(size=(40, 10), resolution=0.1, track_unknown=True)
+    layer._access = mutex = WatchedRLock()  # the layer's mutex (get_mutex())
+    pause = PausePoint()
+    real_resize = layer.voxel_grid.resize
+
+    def resize_voxels(*size):
+        # the 2D grid already has its new size here
+        if threading.current_thread().name == "resize":
+            pause.reached()
+        return real_resize(*size)
+
+    monkeypatch.setattr(layer.voxel_grid, "resize", resize_voxels)
+    resize = interleave.start(lambda: layered.resize_map(60, 20, 0.1, 0.0, 0.0), "resize")
+    pause.wait_arrived(resize)
+    clear = interleave.start(lambda: layer.clear_non_lethal(3.0, 1.0, 2.0, 1.0, True), "clear_non_lethal")
+    mutex.wait_blocked_or_done(clear)
+    pause.release()
+    resize.finish()
+    clear.finish()
+
+    assert (layer.voxel_grid.size_x(), layer.voxel_grid.size_y()) == (60, 20)
+    # the 2 m x 1 m window centred on (3, 1): cells x 20..40, y 5..15 at 0.1 m
+    window = (slice(5, 16), slice(20, 41))
+    expected = np.full((20, 60), NO_INFORMATION, dtype=np.uint8)
+    expected[window] = FREE_SPACE
+    np.testing.assert_array_equal(layer.costmap, expected)
+    columns = layer.voxel_grid.get_data().reshape(20, 60)
+    unknown_column = VoxelGrid(1, 1, layer.size_z).get_data()[0]
+    expected_columns = np.full((20, 60), unknown_column, dtype=np.uint32)
+    expected_columns[window] = 0
+    np.testing.assert_array_equal(columns, expected_columns)

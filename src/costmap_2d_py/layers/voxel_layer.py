@@ -147,8 +147,11 @@ class VoxelLayer(ObstacleLayer):
         self.match_size()
 
     def match_size(self):
-        ObstacleLayer.match_size(self)
-        self.voxel_grid.resize(self.size_x, self.size_y, self.size_z)
+        # Both grids under the layer's mutex: whoever takes it (clear_non_lethal,
+        # the kernels' callers) sees them the same size.
+        with self.get_mutex():
+            ObstacleLayer.match_size(self)
+            self.voxel_grid.resize(self.size_x, self.size_y, self.size_z)
 
     def reset(self):
         ObstacleLayer.reset(self)
@@ -326,23 +329,24 @@ class VoxelLayer(ObstacleLayer):
     def clear_non_lethal(self, wx, wy, w_size_x, w_size_y, clear_no_info):
         """In the w_size_x x w_size_y metre window centred on (wx, wy), make
         every cell that is not LETHAL (and, unless clear_no_info, not
-        NO_INFORMATION) FREE_SPACE with an empty voxel column."""
-        if self.world_to_map(wx, wy) is None:
-            return
-        start_x = wx - w_size_x / 2
-        start_y = wy - w_size_y / 2
-        end_x = start_x + w_size_x
-        end_y = start_y + w_size_y
-        start_x = max(self.origin_x, start_x)
-        start_y = max(self.origin_y, start_y)
-        end_x = min(self.origin_x + self.get_size_in_meters_x(), end_x)
-        end_y = min(self.origin_y + self.get_size_in_meters_y(), end_y)
-        start = self.world_to_map(start_x, start_y)
-        end = self.world_to_map(end_x, end_y)
-        if start is None or end is None:
-            return
-        (map_sx, map_sy), (map_ex, map_ey) = start, end
+        NO_INFORMATION) FREE_SPACE with an empty voxel column. The window is
+        found and cleared under the layer's mutex, in one geometry."""
         with self.get_mutex():
+            if self.world_to_map(wx, wy) is None:
+                return
+            start_x = wx - w_size_x / 2
+            start_y = wy - w_size_y / 2
+            end_x = start_x + w_size_x
+            end_y = start_y + w_size_y
+            start_x = max(self.origin_x, start_x)
+            start_y = max(self.origin_y, start_y)
+            end_x = min(self.origin_x + self.get_size_in_meters_x(), end_x)
+            end_y = min(self.origin_y + self.get_size_in_meters_y(), end_y)
+            start = self.world_to_map(start_x, start_y)
+            end = self.world_to_map(end_x, end_y)
+            if start is None or end is None:
+                return
+            (map_sx, map_sy), (map_ex, map_ey) = start, end
             window = (slice(map_sy, map_ey + 1), slice(map_sx, map_ex + 1))
             cells = self.costmap[window]
             columns = self._voxel_data().reshape(self.size_y, self.size_x)[window]
