@@ -937,3 +937,29 @@ def test_layer_reconfigure_lands_between_two_update_cycles(monkeypatch, kind, la
     reference_callbacks[layer_name](dict(change))
     assert reference.update_map() and cm.update_map()
     np.testing.assert_array_equal(master.costmap.astype(int), reference.get_costmap().costmap.astype(int))
+
+
+@pytest.mark.parametrize("call", ["pause", "stop"])
+def test_pause_or_stop_during_a_cycle_takes_effect_after_it(monkeypatch, call):
+    """pause() / stop() that come during an update cycle land after it: the
+    cycle in flight cannot mark the costmap initialized again, so a later
+    resume() / start() waits for a cycle of its own, and stop() does not
+    deactivate a layer in the middle of a cycle."""
+    RecordingLayer.instances = []
+    cm, _ = make_costmap({"plugins": [{"name": "rec", "type": "recording"}]})
+    layer = RecordingLayer.instances[-1]
+    master = cm.get_costmap()
+    master._access = mutex = WatchedRLock()
+    pause = _pause_between_the_passes(monkeypatch, master, "update cycle")
+    cycle = interleave.start(cm.update_map, "update cycle")
+    pause.wait_arrived(cycle)
+    request = interleave.start(getattr(cm, call), call)
+    mutex.wait_blocked_or_done(request)
+    calls_in_the_cycle = list(layer.calls)
+    pause.release()
+    assert cycle.finish() is True
+    request.finish()
+
+    assert "deactivate" not in calls_in_the_cycle
+    assert cm.initialized is False, "the cycle in flight marked the %sd costmap initialized" % call
+    assert cm.update_map() is False

@@ -58,8 +58,9 @@ only locks further down the list; every lock is re-entrant):
     passes, and the read of the footprint it publishes), and by whatever
     must land between two cycles: resize_map, the swap of the padded
     footprint (set_footprint), reset_layers, every layer's reconfigure
-    (_layer_reconfigure_callback), the static layer's map callbacks, the
-    publisher.
+    (_layer_reconfigure_callback), start / stop / pause / resume (the flags
+    stop_updates, initialized, stopped), the static layer's map callbacks,
+    the publisher.
  3. a layer's own locks (`CostmapLayer.get_mutex()`, the inflation layer's
     `inflation_access`).
  4. leaf locks, under which nothing else is taken: observation buffers,
@@ -511,12 +512,18 @@ class Costmap2DROS:
         if pose is None:
             return False
         x, y, yaw, _ = pose
-        with self.layered_costmap.get_costmap().get_mutex():
+        mutex = self.layered_costmap.get_costmap().get_mutex()
+        with mutex:
+            if self.stop_updates:
+                return False  # paused or stopped while the pose was looked up
             self.layered_costmap.update_map(x, y, yaw)
             footprint = self.padded_footprint  # the one this cycle's layers used
         points = footprint_mod.transform_footprint_polygon(x, y, yaw, footprint)
         self.footprint_pub.publish(_polygon_stamped(self.global_frame, self.host.now(), points))
-        self.initialized = True
+        with mutex:
+            # a pause() or stop() that came meanwhile keeps it False
+            if not self.stop_updates:
+                self.initialized = True
         return True
 
     def publish_step(self):
@@ -608,30 +615,37 @@ class Costmap2DROS:
                and not self.initialized):
             time.sleep(0.01)
 
+    # start / stop / pause / resume change the life-cycle flags, and the
+    # layers' subscriptions, under the master grid's mutex: between two
+    # update cycles, never inside one.
     def start(self):
         """Resume after stop() (layers re-activated) or pause(); with the loop
         running, returns after the next completed update cycle."""
-        if self.stopped:
-            for plugin in self.layered_costmap.get_plugins():
-                plugin.activate()
-            self.stopped = False
-        self.stop_updates = False
+        with self.layered_costmap.get_costmap().get_mutex():
+            if self.stopped:
+                for plugin in self.layered_costmap.get_plugins():
+                    plugin.activate()
+                self.stopped = False
+            self.stop_updates = False
         self._wait_initialized()
 
     def stop(self):
         """Stop updating and deactivate every layer (unsubscribe)."""
-        self.stop_updates = True
-        for plugin in self.layered_costmap.get_plugins():
-            plugin.deactivate()
-        self.initialized = False
-        self.stopped = True
+        with self.layered_costmap.get_costmap().get_mutex():
+            self.stop_updates = True
+            for plugin in self.layered_costmap.get_plugins():
+                plugin.deactivate()
+            self.initialized = False
+            self.stopped = True
 
     def pause(self):
-        self.stop_updates = True
-        self.initialized = False
+        with self.layered_costmap.get_costmap().get_mutex():
+            self.stop_updates = True
+            self.initialized = False
 
     def resume(self):
-        self.stop_updates = False
+        with self.layered_costmap.get_costmap().get_mutex():
+            self.stop_updates = False
         self._wait_initialized()
 
     def reset_layers(self):
