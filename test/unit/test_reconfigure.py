@@ -1,14 +1,20 @@
-"""ros/reconfigure.py: the start-up shortcut around dynamic_reconfigure's roslib.load_manifest.
+"""ros/reconfigure.py: the start-up shortcut around dynamic_reconfigure's roslib.load_manifest,
+and ParamReconfigure's requests from several threads.
 
-(The readers, clamps and ParamReconfigure are tested in test_costmap_2d_ros.py.)
+(The readers, clamps and ParamReconfigure's rules are tested in test_costmap_2d_ros.py.)
 """
 
 import importlib.util
 import sys
+import threading
 
 import pytest
 
+from costmap_2d_py.host import InMemoryHost
 from costmap_2d_py.ros import reconfigure
+
+import interleave
+from interleave import PausePoint, WatchedRLock
 
 launcher = pytest.importorskip("roslib.launcher")
 
@@ -44,3 +50,34 @@ def test_not_marked_when_the_package_is_not_importable(fresh_bootstrapped, monke
     monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None)
     reconfigure._skip_dynamic_reconfigure_manifest()
     assert "dynamic_reconfigure" not in fresh_bootstrapped
+
+
+def test_concurrent_requests_both_take_effect(monkeypatch):
+    """Two update_configuration calls from two threads: as with
+    dynamic_reconfigure's server, one request is applied after the other,
+    and the configuration in force at the end has both changes."""
+    applied = []
+    server = reconfigure.ParamReconfigure(reconfigure.COSTMAP_2D_FIELDS, InMemoryHost("/costmap_node/costmap"),
+                                          applied.append)
+    server._lock = lock = WatchedRLock()
+    pause = PausePoint()
+    real_clamp = reconfigure.clamp_value
+
+    def clamp(kind, value, low, high):
+        # the first request has read the configuration it changes: hold it here
+        if threading.current_thread().name == "first request":
+            pause.reached()
+        return real_clamp(kind, value, low, high)
+
+    monkeypatch.setattr(reconfigure, "clamp_value", clamp)
+    first = interleave.start(lambda: server.update_configuration({"transform_tolerance": 0.5}), "first request")
+    pause.wait_arrived(first)
+    second = interleave.start(lambda: server.update_configuration({"width": 20}), "second request")
+    lock.wait_blocked_or_done(second)
+    pause.release()
+    first.finish()
+    second.finish()
+
+    assert len(applied) == 3  # start-up, then the two requests
+    assert (applied[-1]["transform_tolerance"], applied[-1]["width"]) == (0.5, 20), "a request was lost"
+    assert (server.config["transform_tolerance"], server.config["width"]) == (0.5, 20)

@@ -43,8 +43,13 @@ steps `update_map()` and `publish_step()` in its own clock, which is how the
 offline replay reproduces the node cycle for cycle.
 
 Locks, and the one order they are taken in (a thread holding a lock takes
-only locks further down the list; every lock is re-entrant):
+only locks further down the list; every lock but dynamic_reconfigure's is
+re-entrant):
 
+ 0. a reconfigure server's own lock, held while its callback runs:
+    dynamic_reconfigure's `Server.mutex` live, `ParamReconfigure._lock`
+    offline; one per cfg (the costmap's, each layer's). A callback never
+    makes a request of its own server.
  1. `Costmap2DROS._configuration_lock`: the costmap's configuration (the
     tolerance and frequencies, the footprint padding, the unpadded and
     padded footprints, old_config), the life of the update loop thread and

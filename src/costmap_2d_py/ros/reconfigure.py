@@ -26,6 +26,7 @@ this module stays importable without ROS.
 """
 
 import math
+import threading
 
 INF = float("inf")
 INT_MIN, INT_MAX = -2147483648, 2147483647
@@ -155,13 +156,16 @@ class ParamReconfigure:
     fields: (name, type, default, min, max) tuples, e.g. COSTMAP_2D_FIELDS.
     host: a host whose namespace is the cfg's (the costmap's private one).
     callback(config): called once from the constructor, then on every
-    `update_configuration`.
+    `update_configuration`, one request at a time: like dynamic_reconfigure's
+    Server (its `mutex`), a request holds `_lock` from reading the
+    configuration it changes to the end of its callback.
     """
 
     def __init__(self, fields, host, callback):
         self.fields = tuple(fields)
         self.host = host
         self.callback = callback
+        self._lock = threading.RLock()
         self.config = refuse_non_finite(self.fields, read_config(self.fields, host),
                                         {f[0]: f[2] for f in self.fields}, host.log, "start-up")
         self._apply(self.config)
@@ -175,17 +179,18 @@ class ParamReconfigure:
     def update_configuration(self, changes):
         """Apply `changes` (name -> value) as a reconfigure request would;
         returns the new configuration."""
-        config = dict(self.config)
-        by_name = {f[0]: f for f in self.fields}
-        for name, value in changes.items():
-            if name not in by_name:
-                raise KeyError("%s is not a field of this configuration" % name)
-            _, kind, default, low, high = by_name[name]
-            config[name] = clamp_value(kind, coerce_value(kind, value, config[name]), low, high)
-        refuse_non_finite(self.fields, config, self.config, self.host.log, "request")
-        self.config = config
-        self._apply(config)
-        return dict(config)
+        with self._lock:
+            config = dict(self.config)
+            by_name = {f[0]: f for f in self.fields}
+            for name, value in changes.items():
+                if name not in by_name:
+                    raise KeyError("%s is not a field of this configuration" % name)
+                _, kind, default, low, high = by_name[name]
+                config[name] = clamp_value(kind, coerce_value(kind, value, config[name]), low, high)
+            refuse_non_finite(self.fields, config, self.config, self.host.log, "request")
+            self.config = config
+            self._apply(config)
+            return dict(config)
 
     def shutdown(self):
         pass
