@@ -66,11 +66,19 @@ re-entrant):
     (_layer_reconfigure_callback), start / stop / pause / resume (the flags
     stop_updates, initialized, stopped), the static layer's map callbacks,
     the publisher.
- 3. a layer's own locks (`CostmapLayer.get_mutex()`, the inflation layer's
-    `inflation_access`).
- 4. leaf locks, under which nothing else is taken: observation buffers,
-    the obstacle layer's transform gates, the publisher's window, the
-    host's (subscriptions, logging).
+ 3. a layer's own locks: `CostmapLayer.get_mutex()` (the voxel layer's
+    2D and voxel grids), the inflation layer's `inflation_access`.
+ 4. the obstacle layer's transform gates (`_TransformGate._lock`).
+ 5. observation buffers, the publisher's window (`Costmap2DPublisher._lock`),
+    the inflation kernels' `_PARALLEL_KERNEL_LOCK`.
+ 6. the host's locks (RosHost's shared lock, InMemoryHost's, the throttled
+    logger's), under which nothing else is taken.
+
+A service, a callback or a tool thread that reads or writes the master
+grid or a layer's grid (clearing, cost queries, raw-cost publishing) takes
+the master grid's mutex, then the layer's own lock where it has one; one
+that changes the configuration goes through reconfigure or
+set_unpadded_robot_footprint, which take lock 1.
 
 rospy is never imported by this module; RosHost is only imported when no
 host is given.
