@@ -296,3 +296,11 @@ def test_polygon_stamped_bytes_are_genpy_serialization():
     msg.serialize(buff)
     assert conversions.polygon_stamped_bytes(41, points, "odom", 1000.2) == buff.getvalue()
     assert conversions.polygon_stamped_bytes(1, [], "", 0.0) == b"\x01\0\0\0" + b"\0" * 16
+
+
+def test_time_from_ns_is_exact():
+    assert conversions.time_from_ns(1000 * 10 ** 9 + 1) == genpy.Time(1000, 1)
+    assert conversions.time_from_ns(999999999) == genpy.Time(0, 999999999)
+    # no float on the way: a stamp beyond float64's nanosecond precision stays exact
+    t = conversions.time_from_ns(1766000000123456789)
+    assert (t.secs, t.nsecs) == (1766000000, 123456789) and t.to_nsec() == 1766000000123456789
