@@ -16,8 +16,10 @@ catkin_python_setup()
 
 add_message_files(FILES
   Costmap.msg
+  CostmapFilterInfo.msg
   CostmapMetaData.msg
   CostmapUpdate.msg
+  SpeedLimit.msg
   VoxelGrid.msg
 )
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)

@@ -1,6 +1,7 @@
 <!-- Layers this package provides, in pluginlib's class_loader manifest format.
-     "type" is the Python module path and class; the costmap_2d:: names are
-     aliases so that unchanged costmap_2d YAML files load these classes. -->
+     "type" is the Python module path and class; the costmap_2d:: (and, for
+     Nav2's layers, nav2_costmap_2d::) names are aliases so that unchanged
+     YAML files load these classes. -->
 <class_libraries>
   <library path="costmap_2d_py">
     <class name="costmap_2d_py::StaticLayer"
@@ -43,6 +44,38 @@
            type="costmap_2d_py.layers.inflation_layer.InflationLayer"
            base_class_type="costmap_2d_py::Layer">
       <description>Alias of costmap_2d_py::InflationLayer under the C++ costmap_2d name.</description>
+    </class>
+
+    <class name="costmap_2d_py::DenoiseLayer"
+           type="costmap_2d_py.layers.denoise_layer.DenoiseLayer"
+           base_class_type="costmap_2d_py::Layer">
+      <description>Removes groups of obstacle cells smaller than minimal_group_size from the master grid (Nav2's DenoiseLayer).</description>
+    </class>
+    <class name="costmap_2d_py::KeepoutFilter"
+           type="costmap_2d_py.filters.keepout_filter.KeepoutFilter"
+           base_class_type="costmap_2d_py::Layer">
+      <description>Writes the occupied cells of a filter mask into the master grid (Nav2's KeepoutFilter).</description>
+    </class>
+    <class name="costmap_2d_py::SpeedFilter"
+           type="costmap_2d_py.filters.speed_filter.SpeedFilter"
+           base_class_type="costmap_2d_py::Layer">
+      <description>Publishes the speed limit of the filter mask cell under the robot (Nav2's SpeedFilter).</description>
+    </class>
+
+    <class name="nav2_costmap_2d::DenoiseLayer"
+           type="costmap_2d_py.layers.denoise_layer.DenoiseLayer"
+           base_class_type="costmap_2d_py::Layer">
+      <description>Alias of costmap_2d_py::DenoiseLayer under the Nav2 name.</description>
+    </class>
+    <class name="nav2_costmap_2d::KeepoutFilter"
+           type="costmap_2d_py.filters.keepout_filter.KeepoutFilter"
+           base_class_type="costmap_2d_py::Layer">
+      <description>Alias of costmap_2d_py::KeepoutFilter under the Nav2 name.</description>
+    </class>
+    <class name="nav2_costmap_2d::SpeedFilter"
+           type="costmap_2d_py.filters.speed_filter.SpeedFilter"
+           base_class_type="costmap_2d_py::Layer">
+      <description>Alias of costmap_2d_py::SpeedFilter under the Nav2 name.</description>
     </class>
   </library>
 </class_libraries>

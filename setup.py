@@ -7,6 +7,7 @@ from catkin_pkg.python_setup import generate_distutils_setup
 setup(**generate_distutils_setup(
     packages=[
         "costmap_2d_py",
+        "costmap_2d_py.filters",
         "costmap_2d_py.kernels",
         "costmap_2d_py.layers",
         "costmap_2d_py.ros",

@@ -28,7 +28,14 @@ BUILTIN = {
     "VoxelLayer": "costmap_2d_py.layers.voxel_layer.VoxelLayer",
     "InflationLayer": "costmap_2d_py.layers.inflation_layer.InflationLayer",
 }
-OWN_NAMES = sorted(["costmap_2d::" + n for n in BUILTIN] + ["costmap_2d_py::" + n for n in BUILTIN])
+# Nav2's layers and filters: costmap_2d_py:: names with nav2_costmap_2d:: aliases
+NAV2 = {
+    "DenoiseLayer": "costmap_2d_py.layers.denoise_layer.DenoiseLayer",
+    "KeepoutFilter": "costmap_2d_py.filters.keepout_filter.KeepoutFilter",
+    "SpeedFilter": "costmap_2d_py.filters.speed_filter.SpeedFilter",
+}
+OWN_NAMES = sorted(["costmap_2d::" + n for n in BUILTIN] + ["costmap_2d_py::" + n for n in BUILTIN]
+                   + ["nav2_costmap_2d::" + n for n in NAV2] + ["costmap_2d_py::" + n for n in NAV2])
 
 
 def write_manifest(directory, classes, root="library", base="costmap_2d_py::Layer", filename=None):
@@ -74,6 +81,11 @@ def test_offline_loader_knows_the_builtin_names():
         assert loader.get_class_type("costmap_2d_py::" + short) == type_
         assert loader.get_class_package("costmap_2d::" + short) == "costmap_2d_py"
         assert loader.get_class_description("costmap_2d_py::" + short) != ""
+    for short, type_ in NAV2.items():
+        # and the nav2_costmap_2d:: names of Nav2's layers and filters
+        assert loader.get_class_type("nav2_costmap_2d::" + short) == type_
+        assert loader.get_class_type("costmap_2d_py::" + short) == type_
+        assert issubclass(loader.load_class("nav2_costmap_2d::" + short), Layer)
 
 
 @pytest.mark.parametrize("short", sorted(BUILTIN))
@@ -114,8 +126,10 @@ def test_unknown_type_lists_the_declared_types():
     assert str(info.value) == (
         "According to the loaded plugin descriptions the class costmap_2d::NoSuchLayer with base class type "
         "costmap_2d_py::Layer does not exist. Declared types are  costmap_2d::InflationLayer "
-        "costmap_2d::ObstacleLayer costmap_2d::StaticLayer costmap_2d::VoxelLayer costmap_2d_py::InflationLayer "
-        "costmap_2d_py::ObstacleLayer costmap_2d_py::StaticLayer costmap_2d_py::VoxelLayer"
+        "costmap_2d::ObstacleLayer costmap_2d::StaticLayer costmap_2d::VoxelLayer costmap_2d_py::DenoiseLayer "
+        "costmap_2d_py::InflationLayer costmap_2d_py::KeepoutFilter costmap_2d_py::ObstacleLayer "
+        "costmap_2d_py::SpeedFilter costmap_2d_py::StaticLayer costmap_2d_py::VoxelLayer "
+        "nav2_costmap_2d::DenoiseLayer nav2_costmap_2d::KeepoutFilter nav2_costmap_2d::SpeedFilter"
     )
 
 

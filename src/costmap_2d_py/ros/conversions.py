@@ -379,6 +379,19 @@ def transform_from_msg(ts):
     )
 
 
+def speed_limit_message(light):
+    """{header {frame_id, stamp}, percentage, speed_limit} (the speed
+    filter's light message) -> costmap_2d_py/SpeedLimit."""
+    from costmap_2d_py.msg import SpeedLimit
+
+    header = _field(light, "header")
+    msg = SpeedLimit()
+    msg.header = make_header(_field(header, "frame_id", ""), _field(header, "stamp", 0.0))
+    msg.percentage = bool(_field(light, "percentage"))
+    msg.speed_limit = float(_field(light, "speed_limit"))
+    return msg
+
+
 # --------------------------------------------------------------------------
 # The publisher's light messages -> real ones
 
@@ -388,6 +401,7 @@ _TO_MESSAGE = {
     "map_msgs/OccupancyGridUpdate": update_to_message,
     "costmap_2d_py/VoxelGrid": voxel_grid_message,
     "sensor_msgs/PointCloud": point_cloud_message,
+    "costmap_2d_py/SpeedLimit": speed_limit_message,
 }
 
 
