@@ -29,15 +29,19 @@ class Observation:
     cloud: (N, 3) float32, the points (metres, global frame).
     obstacle_range, raytrace_range: metres; marking uses points nearer than
     obstacle_range, clearing traces at most raytrace_range.
+    obstacle_min_range, raytrace_min_range: metres (Nav2's, 0 by default):
+    marking skips points nearer than obstacle_min_range, clearing starts
+    raytrace_min_range along each ray.
     stamp: the cloud's stamp, given in seconds (or a Time-like), or exactly
     as integer nanoseconds with stamp_nsec=; kept as `stamp_nsec`.
     frame_id: the frame of origin and cloud.
     """
 
-    __slots__ = ("origin", "cloud", "obstacle_range", "raytrace_range", "stamp_nsec", "frame_id")
+    __slots__ = ("origin", "cloud", "obstacle_range", "raytrace_range", "stamp_nsec", "frame_id",
+                 "obstacle_min_range", "raytrace_min_range")
 
     def __init__(self, origin=(0.0, 0.0, 0.0), cloud=None, obstacle_range=0.0, raytrace_range=0.0,
-                 stamp=0.0, frame_id="", stamp_nsec=None):
+                 stamp=0.0, frame_id="", stamp_nsec=None, obstacle_min_range=0.0, raytrace_min_range=0.0):
         self.origin = np.array(origin, dtype=np.float64).reshape(3)
         if cloud is None:
             cloud = np.zeros((0, 3), dtype=np.float32)
@@ -47,6 +51,8 @@ class Observation:
         self.cloud = np.ascontiguousarray(cloud)
         self.obstacle_range = float(obstacle_range)
         self.raytrace_range = float(raytrace_range)
+        self.obstacle_min_range = float(obstacle_min_range)
+        self.raytrace_min_range = float(raytrace_min_range)
         self.stamp_nsec = int(stamp_nsec) if stamp_nsec is not None else stamp_to_nsec(stamp)
         self.frame_id = frame_id
 
@@ -106,11 +112,13 @@ class ObservationBuffer:
     origin ("" = the cloud's own frame). tf_tolerance: seconds, for
     set_global_frame. stale_warn_period: seconds between two "has not been
     updated" warnings (0: every check, as the reference).
+    obstacle_min_range, raytrace_min_range: metres, Nav2's, passed on to
+    each Observation (0 gives costmap_2d's behaviour).
     """
 
     def __init__(self, topic_name, observation_keep_time, expected_update_rate, min_obstacle_height,
                  max_obstacle_height, obstacle_range, raytrace_range, host, global_frame, sensor_frame,
-                 tf_tolerance, stale_warn_period=0.0):
+                 tf_tolerance, stale_warn_period=0.0, obstacle_min_range=0.0, raytrace_min_range=0.0):
         self.host = host
         # 0: warn at every is_current() that finds the buffer stale, as the
         # reference does (every update cycle); > 0: at most once a period.
@@ -122,6 +130,8 @@ class ObservationBuffer:
         self.max_obstacle_height = float(max_obstacle_height)
         self.obstacle_range = float(obstacle_range)
         self.raytrace_range = float(raytrace_range)
+        self.obstacle_min_range = float(obstacle_min_range)
+        self.raytrace_min_range = float(raytrace_min_range)
         self.global_frame = global_frame
         self.sensor_frame = sensor_frame
         self.tf_tolerance = float(tf_tolerance)
@@ -189,7 +199,9 @@ class ObservationBuffer:
         z = global_cloud[:, 2].astype(np.float64)
         keep = (z <= self.max_obstacle_height) & (z >= self.min_obstacle_height)
         observation = Observation(origin, global_cloud[keep], self.obstacle_range, self.raytrace_range,
-                                  frame_id=self.global_frame, stamp_nsec=stamp_nsec)
+                                  frame_id=self.global_frame, stamp_nsec=stamp_nsec,
+                                  obstacle_min_range=self.obstacle_min_range,
+                                  raytrace_min_range=self.raytrace_min_range)
         self.observation_list.insert(0, observation)
         self.last_updated_nsec = sec_to_nsec(self.host.now())
         self.purge_stale_observations()

@@ -205,3 +205,16 @@ def test_set_global_frame_moves_the_buffered_observations():
     assert not np.array_equal(before, obs.cloud)
     assert not buffer.set_global_frame("unknown_frame")
     assert host.messages("error")[-1].startswith("Transform between unknown_frame and base_link with tolerance 0.20")
+
+
+def test_min_ranges_default_to_zero_and_are_passed_to_each_observation():
+    host, buffer = make_buffer()
+    assert (buffer.obstacle_min_range, buffer.raytrace_min_range) == (0.0, 0.0)
+    assert buffer.buffer_cloud(np.array([[1.0, 0.0, 0.1]], dtype=np.float32), "laser", 100.0)
+    assert (buffer.observation_list[0].obstacle_min_range, buffer.observation_list[0].raytrace_min_range) == (0.0, 0.0)
+    near = ObservationBuffer("/scan", 0.0, 0.0, 0.0, 2.0, 2.5, 3.0, host, "odom", "", 0.2,
+                             obstacle_min_range=0.3, raytrace_min_range=0.6)
+    assert near.buffer_cloud(np.array([[1.0, 0.0, 0.1]], dtype=np.float32), "laser", 100.0)
+    observation = near.get_observations()[0]
+    assert (observation.obstacle_range, observation.raytrace_range) == (2.5, 3.0)
+    assert (observation.obstacle_min_range, observation.raytrace_min_range) == (0.3, 0.6)

@@ -771,3 +771,111 @@ def test_no_return_readings_are_kept_and_named_once_a_minute():
         "%s: source laser: 5 of 7 LaserScan ranges give no point (NaN 1, +inf 1, -inf 1, below range_min 1, "
         "at or above range_max 1); they neither mark nor clear" % olayer.name
     ]
+
+
+# -- Nav2's obstacle_min_range / raytrace_min_range ------------------------------------------------
+def nav2_min_ray_cells(x0, y0, x1, y1, max_length, min_length):
+    """Nav2's Costmap2D::raytraceLine with min_length, written out plainly: the
+    start moves min_length cells along the ray, the walk is cut with the
+    whole ray's length."""
+    dx_full, dy_full = x1 - x0, y1 - y0
+    dist = math.hypot(dx_full, dy_full)
+    if dist < min_length:
+        return []
+    sx, sy = (int(x0 + dx_full / dist * min_length), int(y0 + dy_full / dist * min_length)) if dist > 0 else (x0, y0)
+    dx, dy = x1 - sx, y1 - sy
+    scale = 1.0 if dist == 0 else min(1.0, max_length / dist)
+    if abs(dx) >= abs(dy):
+        da, db, step_a, step_b = abs(dx), abs(dy), (1 if dx > 0 else -1, 0), (0, 1 if dy > 0 else -1)
+    else:
+        da, db, step_a, step_b = abs(dy), abs(dx), (0, 1 if dy > 0 else -1), (1 if dx > 0 else -1, 0)
+    error, x, y, cells = da // 2, sx, sy, []
+    for _ in range(min(int(scale * da), da)):
+        cells.append((x, y))
+        x, y = x + step_a[0], y + step_a[1]
+        error += db
+        if error >= da:
+            x, y = x + step_b[0], y + step_b[1]
+            error -= da
+    cells.append((x, y))
+    return sorted(set(cells))
+
+
+def test_obstacle_min_range_keeps_near_points_from_marking():
+    node, layers, olayer = make_grid_layer()
+    olayer.costmap[:] = FREE_SPACE
+    # distances from (0.5, 0.5, 0): 0.9, 1.0 (exactly: sq_dist 1.0 is not < 1.0), 1.5 and, in 3D, 1.04
+    cloud = [[1.4, 0.5, 0.0], [1.5, 0.5, 0.0], [0.5, 2.0, 0.0], [0.5, 0.8, 1.0]]
+    bounds = olayer.mark_observations(
+        [Observation((0.5, 0.5, 0.0), cloud, 2.5, 3.0, obstacle_min_range=1.0)], *INIT)
+    assert lethal_cells(olayer) == [(0, 0), (0, 2), (1, 0)]
+    assert bounds == (0.5, 0.5, 1.5, 2.0)
+    # the same points with no min range: (1.4, 0.5) marks too
+    olayer.costmap[:] = FREE_SPACE
+    olayer.mark_observations([Observation((0.5, 0.5, 0.0), cloud, 2.5, 3.0)], *INIT)
+    assert lethal_cells(olayer) == [(0, 0), (0, 2), (1, 0)]
+    assert olayer.costmap[0, 1] == LETHAL_OBSTACLE
+
+
+@pytest.mark.parametrize("end, raytrace_range, raytrace_min_range", [
+    ((9.5, 5.5), 100.0, 3.0),   # along a row: cells 3.. of the ray
+    ((9.5, 8.5), 100.0, 2.0),   # a diagonal: the moved start truncates
+    ((9.5, 5.5), 5.0, 3.0),     # max range measured on the whole ray
+    ((2.5, 5.5), 100.0, 3.0),   # a ray shorter than the min range clears nothing
+])
+def test_raytrace_min_range_starts_the_trace_along_the_ray(end, raytrace_range, raytrace_min_range):
+    node, layers, olayer = make_grid_layer()
+    obs = Observation((0.5, 5.5, 0.0), [[end[0], end[1], 0.0]], 100.0, raytrace_range,
+                      raytrace_min_range=raytrace_min_range)
+    bounds = olayer.raytrace_freespace(obs, *INIT)
+    expected = nav2_min_ray_cells(0, 5, int(end[0]), int(end[1]), math.ceil(raytrace_range),
+                                  math.ceil(raytrace_min_range))
+    assert free_cells(olayer) == expected
+    full = math.hypot(end[0] - 0.5, end[1] - 5.5)
+    if full < raytrace_min_range:
+        assert expected == [] and bounds == (0.5, 5.5, 0.5, 5.5)  # only the origin is touched
+    else:
+        scale = min(1.0, raytrace_range / full)
+        ex, ey = 0.5 + (end[0] - 0.5) * scale, 5.5 + (end[1] - 5.5) * scale
+        assert bounds == (min(0.5, ex), min(5.5, ey), max(0.5, ex), max(5.5, ey))
+
+
+def test_min_ranges_from_the_source_parameters_on_a_crafted_scan():
+    # the laser sits at (1.2, 2, 0.15) in odom, looking along +x (yaw 0):
+    # beams at -0.1, 0, 0.1 rad, ranges 0.3, 1.0 and 2.0 m
+    tfs = robot_transforms(yaw=0.0)
+    source = dict(LASER, obstacle_min_range=0.5, raytrace_min_range=0.4)
+    node, layers, olayer = make_sensor_layer({"front": source}, transforms=tfs, size=(100, 100),
+                                             resolution=0.05, origin=(-1.0, -0.5))
+    buffer = olayer.observation_buffers[0]
+    assert (buffer.obstacle_min_range, buffer.raytrace_min_range) == (0.5, 0.4)
+    node.root.publish("/scan", make_scan([0.3, 1.0, 2.0]))
+    layers.update_map(1.0, 2.0, 0.0)
+    costmap = layers.get_costmap()
+    # the 0.3 m point does not mark; the two farther ones do
+    marked = {world_cell(costmap, 1.2 + 1.0, 2.0), world_cell(costmap, 1.2 + 2.0 * math.cos(0.1),
+                                                                    2.0 + 2.0 * math.sin(0.1))}
+    assert set(lethal_cells(olayer)) == marked
+    # clearing starts 0.4 m (8 cells) along each ray: the 0.3 m ray (6 cells) clears
+    # nothing, the 0-rad one starts 8 cells out, the 0.1-rad one at (int(8 cos 0.1),
+    # int(8 sin 0.1)) = (7, 0) cells out; nothing nearer the laser is cleared
+    laser_cell = world_cell(costmap, 1.2, 2.0)
+    free = np.argwhere(olayer.costmap == FREE_SPACE)
+    assert free.shape[0] > 0
+    assert int(np.min(free[:, 1] - laser_cell[0])) == 7
+    assert olayer.get_cost(laser_cell[0] + 6, laser_cell[1]) == NO_INFORMATION
+    assert olayer.get_cost(laser_cell[0] + 7, laser_cell[1]) == FREE_SPACE
+    assert olayer.get_cost(laser_cell[0] + 8, laser_cell[1]) == FREE_SPACE
+
+
+def test_zero_min_ranges_give_the_old_cells_exactly():
+    rng = np.random.default_rng(7)
+    cloud = np.column_stack([rng.uniform(-2.0, 12.0, 300), rng.uniform(-2.0, 12.0, 300), rng.uniform(0, 1, 300)])
+    results = []
+    for kwargs in ({}, {"obstacle_min_range": 0.0, "raytrace_min_range": 0.0}):
+        node, layers, olayer = make_grid_layer()
+        obs = Observation((4.5, 5.2, 0.3), cloud, 4.0, 6.0, **kwargs)
+        bounds = olayer.mark_observations([obs], *olayer.raytrace_freespace(obs, *INIT))
+        results.append((olayer.costmap.copy(), bounds))
+    np.testing.assert_array_equal(results[0][0], results[1][0])
+    assert results[0][1] == results[1][1]

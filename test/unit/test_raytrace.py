@@ -189,3 +189,31 @@ def test_costmap_raytrace_and_mark_line():
     assert set(np.unique(costmap.costmap)) == {0, 200}
     with pytest.raises(ValueError):
         Costmap2D().raytrace_line(0, 0, 1, 1)
+
+
+# -- Nav2's min_length ---------------------------------------------------------------
+def set_cells_min(size_x, x0, y0, x1, y1, max_length, min_length):
+    grid = np.zeros(size_x * 10, dtype=np.uint8)
+    rt.raytrace_line_set_min(grid, size_x, x0, y0, x1, y1, max_length, min_length, 7)
+    return sorted((int(i % size_x), int(i // size_x)) for i in np.flatnonzero(grid))
+
+
+def test_min_length_moves_the_start_along_the_ray():
+    # along x: the start moves 3 cells; the walk to 10 is cut with the whole
+    # ray's length (scale 5 / 10 of the 7 steps left: 3 steps, 4 cells)
+    assert set_cells_min(20, 0, 0, 10, 0, UINT_MAX, 3) == [(x, 0) for x in range(3, 11)]
+    assert set_cells_min(20, 0, 0, 10, 0, 5, 3) == [(3, 0), (4, 0), (5, 0), (6, 0)]
+    # a diagonal: start (int(6 / hypot(6, 3) * 2), int(3 / hypot(6, 3) * 2)) = (1, 0)
+    assert set_cells_min(20, 0, 0, 6, 3, UINT_MAX, 2) == [(1, 0), (2, 1), (3, 1), (4, 2), (5, 2), (6, 3)]
+    # backwards along y
+    assert set_cells_min(20, 4, 9, 4, 1, UINT_MAX, 5) == [(4, y) for y in range(1, 5)]
+
+
+def test_min_length_longer_than_the_ray_writes_nothing_and_zero_is_the_plain_ray():
+    assert set_cells_min(20, 0, 0, 2, 2, UINT_MAX, 3) == []
+    assert set_cells_min(20, 5, 5, 5, 5, UINT_MAX, 1) == []
+    for x0, y0, x1, y1, max_length in ((0, 0, 7, 3, UINT_MAX), (9, 8, 1, 2, 4), (3, 3, 3, 3, 0)):
+        plain = np.zeros(200, dtype=np.uint8)
+        rt.raytrace_line_set(plain, 20, x0, y0, x1, y1, max_length, 7)
+        assert set_cells_min(20, x0, y0, x1, y1, max_length, 0) == sorted(
+            (int(i % 20), int(i // 20)) for i in np.flatnonzero(plain))

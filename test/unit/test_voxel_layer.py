@@ -492,3 +492,43 @@ def test_clear_non_lethal_window():
     assert layer.voxel_grid.get_data()[5 * 40 + 12] == 0
     layer.clear_non_lethal(1.05, 0.55, 0.4, 0.4, True)
     assert layer.get_cost(11, 6) == FREE_SPACE
+
+
+# -- Nav2's obstacle_min_range / raytrace_min_range ------------------------------------------------
+def test_obstacle_min_range_keeps_near_points_from_marking():
+    _, _, layer = make_layer(track_unknown=True)
+    sensor = (0.05, 0.55, 0.5)
+    near_far = np.asarray([(0.35, 0.55, 0.5), (1.05, 0.55, 0.5)], dtype=np.float32)
+    bounds = run_bounds(layer, marking=[Observation(sensor, near_far, 10.0, 10.0, obstacle_min_range=0.5)])
+    assert layer.get_cost(3, 5) == NO_INFORMATION
+    assert layer.get_cost(10, 5) == LETHAL_OBSTACLE
+    assert layer.voxel_grid.get_voxel(3, 5, 2) != MARKED
+    assert bounds == (f32(1.05), f32(0.55), f32(1.05), f32(0.55))
+
+
+def test_raytrace_min_range_starts_each_line_along_it():
+    _, _, layer = make_layer(track_unknown=True)
+    sensor = (0.05, 0.55, 0.5)
+    obs = Observation(sensor, np.asarray([(3.05, 0.55, 0.5)], dtype=np.float32), 10.0, 10.0,
+                      raytrace_min_range=1.0)
+    bounds = run_bounds(layer, clearing=[obs])
+    # the line runs from voxel x 0.5 to 28.5 (2 cells short of the point); 10 cells
+    # (cellDistance(1.0)) along it the walk starts, at int(0.5 + 28 / 28 * 10) = 10
+    row = layer.costmap[5]
+    assert row[:10].tolist() == [NO_INFORMATION] * 10
+    assert row[10:29].tolist() == [FREE_SPACE] * 19
+    assert row[29:].tolist() == [NO_INFORMATION] * 11
+    # a 2.8 m ray is longer than the min range: the bounds still grow to its end
+    px, py = f32(3.05), f32(0.55)
+    distance = math.sqrt((px - 0.05) ** 2 + (py - 0.55) ** 2 + (f32(0.5) - 0.5) ** 2)
+    scale = (distance - 0.2) / distance
+    assert bounds == (scale * (px - 0.05) + 0.05, scale * (py - 0.55) + 0.55) * 2
+
+
+def test_a_ray_shorter_than_raytrace_min_range_clears_nothing_and_keeps_the_bounds():
+    _, _, layer = make_layer(track_unknown=True)
+    obs = Observation((0.05, 0.55, 0.5), np.asarray([(0.65, 0.55, 0.5)], dtype=np.float32), 10.0, 10.0,
+                      raytrace_min_range=1.0)
+    bounds = run_bounds(layer, clearing=[obs])
+    assert np.all(layer.costmap == NO_INFORMATION)
+    assert bounds == BIG

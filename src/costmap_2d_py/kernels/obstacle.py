@@ -20,7 +20,7 @@ import math
 import numba
 import numpy as np
 
-from costmap_2d_py.kernels.raytrace import raytrace_line_set
+from costmap_2d_py.kernels.raytrace import raytrace_line_set_min
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -72,15 +72,16 @@ def _touch(x, y, min_x, min_y, max_x, max_y):
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def mark_points(flat_map, size_x, size_y, origin_x, origin_y, resolution,
                 cloud, ox, oy, oz, sq_obstacle_range, max_obstacle_height, value,
-                min_x, min_y, max_x, max_y):
+                min_x, min_y, max_x, max_y, sq_obstacle_min_range=0.0):
     """Mark every point of one observation that is low enough and near enough.
 
     flat_map: the layer's uint8 grid, flat (size_y * size_x).
     cloud: (N, 3) float32, global frame, metres. (ox, oy, oz): the sensor
     origin. A point is skipped when z > max_obstacle_height, when its
-    squared distance to the origin is >= sq_obstacle_range, or when it lies
-    off the grid; otherwise its cell gets `value` and the bounds grow to
-    hold it. Returns the new (min_x, min_y, max_x, max_y).
+    squared distance to the origin is >= sq_obstacle_range or (Nav2's
+    obstacle_min_range) < sq_obstacle_min_range, or when it lies off the
+    grid; otherwise its cell gets `value` and the bounds grow to hold it.
+    Returns the new (min_x, min_y, max_x, max_y).
     """
     for i in range(cloud.shape[0]):
         px = float(cloud[i, 0])
@@ -90,6 +91,8 @@ def mark_points(flat_map, size_x, size_y, origin_x, origin_y, resolution,
             continue
         sq_dist = (px - ox) * (px - ox) + (py - oy) * (py - oy) + (pz - oz) * (pz - oz)
         if sq_dist >= sq_obstacle_range:
+            continue
+        if sq_dist < sq_obstacle_min_range:
             continue
         ok, mx, my = _world_to_map(px, py, origin_x, origin_y, resolution, size_x, size_y)
         if not ok:
@@ -102,7 +105,7 @@ def mark_points(flat_map, size_x, size_y, origin_x, origin_y, resolution,
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def raytrace_points(flat_map, size_x, size_y, origin_x, origin_y, resolution, map_end_x, map_end_y,
                     cloud, ox, oy, x0, y0, cell_raytrace_range, raytrace_range, value,
-                    min_x, min_y, max_x, max_y):
+                    min_x, min_y, max_x, max_y, cell_raytrace_min_range=0, raytrace_min_range=0.0):
     """Clear the ray from the sensor origin to every point of one observation.
 
     The origin (ox, oy) must lie on the grid, in cell (x0, y0); the caller
@@ -111,7 +114,10 @@ def raytrace_points(flat_map, size_x, size_y, origin_x, origin_y, resolution, ma
     reference's order (low x, low y, high x, high y; a high edge is
     approached to 1 mm short of map_end), then the ray is cut to
     cell_raytrace_range cells and its cells set to `value`; the bounds grow
-    to the ray's end, itself cut to raytrace_range metres. Returns the new
+    to the ray's end, itself cut to raytrace_range metres. Nav2's
+    raytrace_min_range: the trace starts cell_raytrace_min_range cells along
+    the ray (none for a shorter ray), and a ray shorter than
+    raytrace_min_range metres does not grow the bounds. Returns the new
     (min_x, min_y, max_x, max_y).
     """
     for i in range(cloud.shape[0]):
@@ -140,12 +146,14 @@ def raytrace_points(flat_map, size_x, size_y, origin_x, origin_y, resolution, ma
         ok, x1, y1 = _world_to_map(wx, wy, origin_x, origin_y, resolution, size_x, size_y)
         if not ok:
             continue
-        raytrace_line_set(flat_map, size_x, x0, y0, x1, y1, cell_raytrace_range, value)
+        raytrace_line_set_min(flat_map, size_x, x0, y0, x1, y1, cell_raytrace_range, cell_raytrace_min_range, value)
 
         # updateRaytraceBounds: the end of the ray, no farther than the range
         dx = wx - ox
         dy = wy - oy
         full_distance = math.hypot(dx, dy)
+        if full_distance < raytrace_min_range:
+            continue
         ratio = raytrace_range / full_distance
         scale = ratio if ratio < 1.0 else 1.0
         min_x, min_y, max_x, max_y = _touch(ox + dx * scale, oy + dy * scale, min_x, min_y, max_x, max_y)

@@ -40,6 +40,13 @@ def _signed32(value):
 
 
 @numba.njit(cache=True, nogil=True)
+def _unsigned_args(size_x, x0, y0, x1, y1, max_length):
+    """The ray's arguments as the C++ unsigned ints (int64 holding 32 bits)."""
+    return (np.int64(size_x), np.int64(x0) & _MASK32, np.int64(y0) & _MASK32, np.int64(x1) & _MASK32,
+            np.int64(y1) & _MASK32, np.int64(max_length) & _MASK32)
+
+
+@numba.njit(cache=True, nogil=True)
 def line_setup(size_x, x0, y0, x1, y1, max_length):
     """The Bresenham state for the ray (x0, y0) -> (x1, y1), cut to max_length cells.
 
@@ -47,15 +54,18 @@ def line_setup(size_x, x0, y0, x1, y1, max_length):
     dominant and minor spans, the initial error, the index steps along the
     dominant and minor axes, the start index and the number of steps.
     """
-    size_x = np.int64(size_x)
-    x0 = np.int64(x0) & _MASK32
-    y0 = np.int64(y0) & _MASK32
-    x1 = np.int64(x1) & _MASK32
-    y1 = np.int64(y1) & _MASK32
-    max_length = np.int64(max_length) & _MASK32
+    size_x, x0, y0, x1, y1, max_length = _unsigned_args(size_x, x0, y0, x1, y1, max_length)
 
     dx = _signed32(x1 - x0)
     dy = _signed32(y1 - y0)
+    return _line_setup_scaled(size_x, x0, y0, dx, dy, max_length, math.hypot(float(dx), float(dy)))
+
+
+@numba.njit(cache=True, nogil=True)
+def _line_setup_scaled(size_x, x0, y0, dx, dy, max_length, dist):
+    """line_setup from the start (x0, y0) and the span (dx, dy) to the end,
+    the cut to max_length cells measured against `dist` (Nav2 measures it
+    on the whole ray when the start has moved for a min_length)."""
     abs_dx = abs(dx)
     abs_dy = abs(dy)
     # sign() in the reference maps 0 to -1
@@ -63,7 +73,6 @@ def line_setup(size_x, x0, y0, x1, y1, max_length):
     offset_dy = size_x if dy > 0 else -size_x
     offset = (y0 * size_x + x0) & _MASK32
 
-    dist = math.hypot(float(dx), float(dy))
     scale = 1.0
     if dist != 0.0:
         scale = min(1.0, float(max_length) / dist)
@@ -111,6 +120,35 @@ def raytrace_line_cells(size_x, x0, y0, x1, y1, max_length, out_indices, n):
 def raytrace_line_set(flat_map, size_x, x0, y0, x1, y1, max_length, value):
     """Write `value` into every cell of flat_map the ray visits (MarkCell)."""
     abs_da, abs_db, error_b, offset_a, offset_b, offset, end = line_setup(size_x, x0, y0, x1, y1, max_length)
+    _walk_set(flat_map, abs_da, abs_db, error_b, offset_a, offset_b, offset, end, value)
+
+
+@numba.njit(cache=True, nogil=True)
+def raytrace_line_set_min(flat_map, size_x, x0, y0, x1, y1, max_length, min_length, value):
+    """raytrace_line_set with Nav2's min_length (cells): a ray shorter than
+    min_length (hypot of the cell span) writes nothing; otherwise the start
+    moves min_length cells along the ray, (unsigned) (x0 + dx / dist *
+    min_length), and the walk from there is cut to max_length cells scaled
+    on the whole ray. min_length 0 is raytrace_line_set exactly."""
+    if min_length == 0:
+        raytrace_line_set(flat_map, size_x, x0, y0, x1, y1, max_length, value)
+        return
+    size_x, x0, y0, x1, y1, max_length = _unsigned_args(size_x, x0, y0, x1, y1, max_length)
+    dx_full = _signed32(x1 - x0)
+    dy_full = _signed32(y1 - y0)
+    dist = math.hypot(float(dx_full), float(dy_full))
+    if dist < float(min_length):
+        return
+    # dist >= min_length > 0 here; the moved start lies between the ends
+    start_x = np.int64(float(x0) + float(dx_full) / dist * float(min_length)) & _MASK32
+    start_y = np.int64(float(y0) + float(dy_full) / dist * float(min_length)) & _MASK32
+    abs_da, abs_db, error_b, offset_a, offset_b, offset, end = _line_setup_scaled(
+        size_x, start_x, start_y, _signed32(x1 - start_x), _signed32(y1 - start_y), max_length, dist)
+    _walk_set(flat_map, abs_da, abs_db, error_b, offset_a, offset_b, offset, end, value)
+
+
+@numba.njit(cache=True, nogil=True)
+def _walk_set(flat_map, abs_da, abs_db, error_b, offset_a, offset_b, offset, end, value):
     length = flat_map.shape[0]
     for _ in range(end):
         if offset < length:

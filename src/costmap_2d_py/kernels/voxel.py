@@ -220,7 +220,7 @@ def _visit(action, data, costmap, offset, z_mask, unknown_threshold, mark_thresh
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def raytrace_line(data, costmap, size_x, x0, y0, z0, x1, y1, z1, max_length, action,
-                  unknown_threshold, mark_threshold, free_cost, unknown_cost):
+                  unknown_threshold, mark_threshold, free_cost, unknown_cost, min_length=0):
     """Walk the 3D Bresenham line from cell (x0, y0, z0) to (x1, y1, z1)
     (fractional cell coordinates, already checked with `line_in_grid`) and
     apply `action` to every voxel on it, the start and the last one included.
@@ -231,7 +231,20 @@ def raytrace_line(data, costmap, size_x, x0, y0, z0, x1, y1, z1, max_length, act
     most `mark_threshold` marked voxels its cell becomes `free_cost` if it has
     at most `unknown_threshold` unknown voxels, else `unknown_cost`. For the
     other actions `costmap` is not touched (pass an empty uint8 array).
+
+    min_length (cells, Nav2's raytrace_min_range): a line whose truncated
+    length is below it visits nothing; otherwise the walk starts min_length
+    cells along the line (the cut to max_length still measured on the whole
+    line). 0 leaves the line as it is.
     """
+    dist = math.sqrt((x0 - x1) * (x0 - x1) + (y0 - y1) * (y0 - y1) + (z0 - z1) * (z0 - z1))
+    if min_length > 0:
+        if np.int64(dist) < min_length:
+            return
+        # dist >= min_length >= 1 here
+        x0 = x0 + (x1 - x0) / dist * min_length
+        y0 = y0 + (y1 - y0) / dist * min_length
+        z0 = z0 + (z1 - z0) / dist * min_length
     # Endpoints truncate toward zero, as C's int() does.
     ix0 = np.int64(x0)
     iy0 = np.int64(y0)
@@ -252,7 +265,6 @@ def raytrace_line(data, costmap, size_x, x0, y0, z0, x1, y1, z1, max_length, act
     z_mask = ((np.int64(1) << 16) | np.int64(1)) << iz0
     offset = iy0 * size_x + ix0
 
-    dist = math.sqrt((x0 - x1) * (x0 - x1) + (y0 - y1) * (y0 - y1) + (z0 - z1) * (z0 - z1))
     scale = _cmin(1.0, np.float64(max_length) / dist)
 
     # Choose the dominant axis: x on ties with either, then y over z.
@@ -351,12 +363,13 @@ def world_to_map_3d_float(wx, wy, wz, origin_x, origin_y, origin_z, resolution, 
 def mark_observation(data, costmap, size_x, size_y, size_z, cloud, ox, oy, oz,
                      sq_obstacle_range, max_obstacle_height, origin_x, origin_y, origin_z,
                      resolution, z_resolution, mark_threshold, lethal_cost,
-                     min_x, min_y, max_x, max_y):
+                     min_x, min_y, max_x, max_y, sq_obstacle_min_range=0.0):
     """Mark one observation's points (cloud: (N, 3) float32, metres, global
     frame) into the voxel grid, in order, as VoxelLayer::updateBounds does.
 
     A point is skipped when z > max_obstacle_height or its squared distance to
-    the sensor origin (ox, oy, oz) is >= sq_obstacle_range, or it is outside
+    the sensor origin (ox, oy, oz) is >= sq_obstacle_range or (Nav2's
+    obstacle_min_range) < sq_obstacle_min_range, or it is outside
     the grid; a point below origin_z is marked in the bottom voxel. When the
     column then has more than `mark_threshold` marked voxels the 2D cell gets
     `lethal_cost` and the bounds grow to the point. Returns the new
@@ -371,6 +384,8 @@ def mark_observation(data, costmap, size_x, size_y, size_z, cloud, ox, oy, oz,
             continue
         sq_dist = (px - ox) * (px - ox) + (py - oy) * (py - oy) + (pz - oz) * (pz - oz)
         if sq_dist >= sq_obstacle_range:
+            continue
+        if sq_dist < sq_obstacle_min_range:
             continue
         wz = origin_z if pz < origin_z else pz
         mx, my, mz, ok = world_to_map_3d(px, py, wz, origin_x, origin_y, origin_z, resolution,
@@ -391,7 +406,7 @@ def clear_observation(data, costmap, size_x, size_y, size_z, cloud, ox, oy, oz,
                       origin_x, origin_y, origin_z, resolution, z_resolution,
                       map_end_x, map_end_y, max_obstacle_height, unknown_threshold, mark_threshold,
                       free_cost, unknown_cost, raytrace_range, cell_raytrace_range,
-                      min_x, min_y, max_x, max_y, endpoints):
+                      min_x, min_y, max_x, max_y, endpoints, cell_raytrace_min_range=0, raytrace_min_range=0.0):
     """Clear the voxels between the sensor origin (ox, oy, oz) and each point
     of one observation (cloud: (N, 3) float32, metres, global frame), as
     VoxelLayer::raytraceFreespace does.
@@ -403,6 +418,9 @@ def clear_observation(data, costmap, size_x, size_y, size_z, cloud, ox, oy, oz,
     is traced with
     ACTION_CLEAR_IN_MAP limited to `cell_raytrace_range` cells; the bounds grow
     to the ray end capped at `raytrace_range` metres (updateRaytraceBounds).
+    Nav2's raytrace_min_range: each line starts cell_raytrace_min_range
+    cells along (see raytrace_line), and a ray shorter than
+    raytrace_min_range metres in x / y does not grow the bounds.
     `endpoints` ((N, 3) float64) receives the clipped end of every ray traced.
     Returns (min_x, min_y, max_x, max_y, rays traced).
     """
@@ -450,19 +468,20 @@ def clear_observation(data, costmap, size_x, size_y, size_z, cloud, ox, oy, oz,
         if line_in_grid(size_x, size_y, size_z, sensor_x, sensor_y, sensor_z, point_x, point_y, point_z):
             raytrace_line(data, costmap, size_x, sensor_x, sensor_y, sensor_z, point_x, point_y, point_z,
                           cell_raytrace_range, ACTION_CLEAR_IN_MAP, unknown_threshold, mark_threshold,
-                          free_cost, unknown_cost)
+                          free_cost, unknown_cost, cell_raytrace_min_range)
 
         # updateRaytraceBounds: the ray's end, no further than raytrace_range.
         dx = wpx - ox
         dy = wpy - oy
         full_distance = math.hypot(dx, dy)
-        scale = _cmin(1.0, raytrace_range / full_distance)
-        ex = ox + dx * scale
-        ey = oy + dy * scale
-        min_x = _cmin(ex, min_x)
-        min_y = _cmin(ey, min_y)
-        max_x = _cmax(ex, max_x)
-        max_y = _cmax(ey, max_y)
+        if not full_distance < raytrace_min_range:
+            scale = _cmin(1.0, raytrace_range / full_distance)
+            ex = ox + dx * scale
+            ey = oy + dy * scale
+            min_x = _cmin(ex, min_x)
+            min_y = _cmin(ey, min_y)
+            max_x = _cmax(ex, max_x)
+            max_y = _cmax(ey, max_y)
 
         endpoints[traced, 0] = wpx
         endpoints[traced, 1] = wpy

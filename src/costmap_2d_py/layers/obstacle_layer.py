@@ -10,7 +10,9 @@ Follows costmap_2d::ObstacleLayer (noetic) rule for rule:
   min_obstacle_height (0 m), max_obstacle_height (2 m), inf_is_valid
   (False), clearing (False), marking (True), and obstacle_range (2.5 m) /
   raytrace_range (3.0 m) found by searchParam from the source's namespace
-  upwards; ObstaclePlugin.cfg's enabled (True), footprint_clearing_enabled
+  upwards, and likewise Nav2's obstacle_min_range / raytrace_min_range (0 m:
+  points nearer than obstacle_min_range do not mark; clearing starts
+  raytrace_min_range along each ray); ObstaclePlugin.cfg's enabled (True), footprint_clearing_enabled
   (True), max_obstacle_height (2.0, clamped to [0, 50]) and
   combination_method (1) are read at start-up and through `reconfigure`;
 * the bounds pass: roll the grid with a rolling costmap, take the pending
@@ -218,12 +220,16 @@ class ObstacleLayer(CostmapLayer):
         # searchParam from the source's namespace upwards, as the reference does
         obstacle_range = searched_double(source_host, "obstacle_range", 2.5)
         raytrace_range = searched_double(source_host, "raytrace_range", 3.0)
+        # Nav2's minimum ranges (0: costmap_2d's behaviour), found the same way
+        obstacle_min_range = searched_double(source_host, "obstacle_min_range", 0.0)
+        raytrace_min_range = searched_double(source_host, "raytrace_min_range", 0.0)
 
         host.debug("Creating an observation buffer for source %s, topic %s, frame %s" % (source, topic, sensor_frame))
         buffer = ObservationBuffer(topic, observation_keep_time, expected_update_rate, min_obstacle_height,
                                    max_obstacle_height, obstacle_range, raytrace_range, host, self.global_frame,
                                    sensor_frame, self.transform_tolerance,
-                                   stale_warn_period=_STALE_BUFFER_LOG_PERIOD)
+                                   stale_warn_period=_STALE_BUFFER_LOG_PERIOD,
+                                   obstacle_min_range=obstacle_min_range, raytrace_min_range=raytrace_min_range)
         self.observation_buffers.append(buffer)
         self._source_of_buffer[id(buffer)] = source
         if marking:
@@ -467,8 +473,8 @@ class ObstacleLayer(CostmapLayer):
 
     def mark_observations(self, observations, min_x, min_y, max_x, max_y):
         """Mark LETHAL every point of `observations` no higher than
-        max_obstacle_height and nearer its origin than obstacle_range;
-        returns the grown bounds."""
+        max_obstacle_height, nearer its origin than obstacle_range and not
+        nearer than obstacle_min_range; returns the grown bounds."""
         flat = self.get_char_map()
         for obs in observations:
             if obs.cloud.shape[0] == 0:
@@ -477,12 +483,14 @@ class ObstacleLayer(CostmapLayer):
             min_x, min_y, max_x, max_y = _kernels.mark_points(
                 flat, self.size_x, self.size_y, self.origin_x, self.origin_y, self.resolution,
                 obs.cloud, ox, oy, oz, obs.obstacle_range * obs.obstacle_range, self.max_obstacle_height,
-                cost_values.LETHAL_OBSTACLE, min_x, min_y, max_x, max_y)
+                cost_values.LETHAL_OBSTACLE, min_x, min_y, max_x, max_y,
+                obs.obstacle_min_range * obs.obstacle_min_range)
         return min_x, min_y, max_x, max_y
 
     def raytrace_freespace(self, observation, min_x, min_y, max_x, max_y):
         """Clear (FREE_SPACE) the cells between the observation's origin and
-        each of its points, within raytrace_range; returns the grown bounds."""
+        each of its points, within raytrace_range, from raytrace_min_range
+        on; returns the grown bounds."""
         ox = float(observation.origin[0])
         oy = float(observation.origin[1])
         cell = self.world_to_map(ox, oy)
@@ -503,7 +511,8 @@ class ObstacleLayer(CostmapLayer):
         return _kernels.raytrace_points(
             self.get_char_map(), self.size_x, self.size_y, self.origin_x, self.origin_y, self.resolution,
             map_end_x, map_end_y, observation.cloud, ox, oy, x0, y0, cell_raytrace_range,
-            float(observation.raytrace_range), cost_values.FREE_SPACE, min_x, min_y, max_x, max_y)
+            float(observation.raytrace_range), cost_values.FREE_SPACE, min_x, min_y, max_x, max_y,
+            self.cell_distance(observation.raytrace_min_range), float(observation.raytrace_min_range))
 
     def update_raytrace_bounds(self, ox, oy, wx, wy, range_m, min_x, min_y, max_x, max_y):
         """Touch the end of the ray (ox, oy) -> (wx, wy), cut to range_m metres."""

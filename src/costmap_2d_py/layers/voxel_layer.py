@@ -13,14 +13,15 @@ Follows costmap_2d::VoxelLayer (noetic) rule for rule:
   unknown_threshold + (16 - z_voxels): a column always has 16 "unknown"
   bits, the ones above z_voxels included;
 * marking: a point is dropped when higher than max_obstacle_height, not
-  nearer its sensor than obstacle_range, or outside the grid (a point below
+  nearer its sensor than obstacle_range, nearer than Nav2's
+  obstacle_min_range (0 by default), or outside the grid (a point below
   origin_z counts in the bottom voxel); its voxel is marked, and when the
   column then holds more than mark_threshold marked voxels the 2D cell
   becomes LETHAL and the bounds grow to the point;
 * clearing: from the sensor origin (which must lie inside the 3D grid) to
   each point, stopped two cells short of it and clipped to [origin_z,
   max_obstacle_height - 0.01] and to the map's x / y extent, the voxels are
-  cleared; a column left with at most mark_threshold marked voxels becomes
+  cleared (from Nav2's raytrace_min_range on, 0 by default); a column left with at most mark_threshold marked voxels becomes
   FREE_SPACE, or NO_INFORMATION when it has more unknown voxels than the
   threshold allows;
 * a rolling window moves the voxel columns with the 2D cells;
@@ -214,7 +215,8 @@ class VoxelLayer(ObstacleLayer):
                     data, flat, self.size_x, self.size_y, self.voxel_grid.size_z(), obs.cloud, ox, oy, oz,
                     obs.obstacle_range * obs.obstacle_range, float(self.max_obstacle_height),
                     self.origin_x, self.origin_y, float(self.origin_z), self.resolution, float(self.z_resolution),
-                    int(self.mark_threshold), cost_values.LETHAL_OBSTACLE, min_x, min_y, max_x, max_y)
+                    int(self.mark_threshold), cost_values.LETHAL_OBSTACLE, min_x, min_y, max_x, max_y,
+                    obs.obstacle_min_range * obs.obstacle_min_range)
         return min_x, min_y, max_x, max_y
 
     def raytrace_freespace(self, observation, min_x, min_y, max_x, max_y):
@@ -243,7 +245,8 @@ class VoxelLayer(ObstacleLayer):
                 self.origin_x + self.get_size_in_meters_x(), self.origin_y + self.get_size_in_meters_y(),
                 float(self.max_obstacle_height), int(self.unknown_threshold), int(self.mark_threshold),
                 cost_values.FREE_SPACE, cost_values.NO_INFORMATION, float(observation.raytrace_range),
-                int(self.cell_distance(observation.raytrace_range)), min_x, min_y, max_x, max_y, endpoints)
+                int(self.cell_distance(observation.raytrace_range)), min_x, min_y, max_x, max_y, endpoints,
+                int(self.cell_distance(observation.raytrace_min_range)), float(observation.raytrace_min_range))
 
         if publish_clearing_points:
             self._publish_clearing_endpoints(observation, endpoints[:traced])
