@@ -526,3 +526,54 @@ def test_no_map_no_bounds_no_costs():
     layer.costmap[:, :] = 77
     layer.update_costs(layered.get_costmap(), 0, 0, 2, 2)
     assert layered.get_costmap().costmap.tolist() == [[0, 0], [0, 0]]
+
+
+# -- Nav2's footprint_clearing_enabled -------------------------------------------------
+SQUARE = [[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]]
+
+
+def lethal_map_layer(params):
+    node, layered, layer = make_layer(params)
+    layered.set_footprint(SQUARE)
+    node.publish("/map", make_map(10, 10, [100] * 100, resolution=1.0))
+    return node, layered, layer
+
+
+def test_footprint_clearing_is_off_by_default():
+    _, layered, layer = lethal_map_layer({})
+    assert layer.footprint_clearing_enabled is False
+    layered.update_map(5.5, 5.5, 0.0)
+    assert np.all(layered.get_costmap().costmap == 254)
+
+
+def test_footprint_clearing_frees_the_footprint_cells_in_the_layer_and_the_master():
+    _, layered, layer = lethal_map_layer({"footprint_clearing_enabled": True})
+    layered.update_map(5.5, 5.5, 0.0)
+    # the footprint's corners (4.5, 4.5) .. (6.5, 6.5) lie in cells 4 .. 6: a 3 x 3 block
+    expected = np.full((10, 10), 254, dtype=np.uint8)
+    expected[4:7, 4:7] = 0
+    np.testing.assert_array_equal(layered.get_costmap().costmap, expected)
+    # cleared in the static layer's own costs, not only in the master grid
+    np.testing.assert_array_equal(layer.costmap, expected)
+    np.testing.assert_array_equal(layer.transformed_footprint, [[6.5, 6.5], [4.5, 6.5], [4.5, 4.5], [6.5, 4.5]])
+
+
+def test_footprint_clearing_grows_the_bounds_only_when_the_bounds_pass_runs():
+    _, layered, layer = lethal_map_layer({"footprint_clearing_enabled": True})
+    # a new map: the pass runs (the map's window from the centre of cell 0); it
+    # already holds the footprint
+    assert layer.update_bounds(5.5, 5.5, 0.0, 20.0, 20.0, 21.0, 21.0) == (0.5, 0.5, 21.0, 21.0)
+    # no new data: the early return leaves the bounds and the last footprint alone
+    assert layer.update_bounds(2.5, 2.5, 0.0, 20.0, 20.0, 21.0, 21.0) == (20.0, 20.0, 21.0, 21.0)
+    assert float(layer.transformed_footprint[:, 0].min()) == 4.5
+
+
+def test_footprint_clearing_with_a_rotated_robot():
+    _, layered, layer = lethal_map_layer({"footprint_clearing_enabled": True})
+    layered.update_map(5.0, 5.0, np.pi / 4)
+    # the square turned 45 degrees: corners (5, 6.41), (3.59, 5), (5, 3.59), (6.41, 5),
+    # i.e. cells (5, 6), (3, 5), (5, 3), (6, 5); their Bresenham outline and the
+    # columns between it: x 3: y 5; x 4: y 4..5; x 5: y 3..6; x 6: y 4..5
+    costs = layered.get_costmap().costmap
+    freed = sorted((int(x), int(y)) for y, x in np.argwhere(costs == 0))
+    assert freed == [(3, 5), (4, 4), (4, 5), (5, 3), (5, 4), (5, 5), (5, 6), (6, 4), (6, 5)]

@@ -41,7 +41,6 @@ import numpy as np
 
 from costmap_2d_py import cost_values
 from costmap_2d_py import sensor_data
-from costmap_2d_py.footprint import transform_footprint
 from costmap_2d_py.host import TransformException
 from costmap_2d_py.kernels import obstacle as _kernels
 from costmap_2d_py.layer import CostmapLayer
@@ -531,13 +530,7 @@ class ObstacleLayer(CostmapLayer):
         for the cost pass) and grow the bounds to hold it."""
         if not self.footprint_clearing_enabled:
             return min_x, min_y, max_x, max_y
-        self.transformed_footprint = transform_footprint(robot_x, robot_y, robot_yaw, self.get_footprint())
-        if self.transformed_footprint.shape[0]:
-            xs = self.transformed_footprint[:, 0]
-            ys = self.transformed_footprint[:, 1]
-            min_x, min_y, max_x, max_y = self.touch(float(xs.min()), float(ys.min()), min_x, min_y, max_x, max_y)
-            min_x, min_y, max_x, max_y = self.touch(float(xs.max()), float(ys.max()), min_x, min_y, max_x, max_y)
-        return min_x, min_y, max_x, max_y
+        return self.touch_footprint(robot_x, robot_y, robot_yaw, min_x, min_y, max_x, max_y)
 
     # -- the cost pass ---------------------------------------------------------------
     def update_costs(self, master_grid, min_i, min_j, max_i, max_j):

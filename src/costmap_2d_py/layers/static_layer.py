@@ -70,8 +70,11 @@ class StaticLayer(CostmapLayer):
       map_topic "map" (resolved in the node namespace), first_map_only False,
       subscribe_to_updates False, track_unknown_space True, use_maximum False,
       lethal_cost_threshold 100, unknown_cost_value -1, trinary_costmap True,
-      enabled True (dynamic_reconfigure), and this package's max_map_cells
-      (100_000_000): larger maps are refused.
+      enabled True (dynamic_reconfigure), this package's max_map_cells
+      (100_000_000): larger maps are refused, and Nav2's
+      footprint_clearing_enabled (False): the robot's footprint is cleared
+      to FREE_SPACE in this layer's costs at every cost pass (the footprint
+      placed by the last bounds pass that got past its early returns).
     """
 
     def __init__(self):
@@ -87,6 +90,8 @@ class StaticLayer(CostmapLayer):
         self.lethal_threshold = 100
         self.unknown_cost_value = 255
         self.max_map_cells = DEFAULT_MAX_MAP_CELLS
+        self.footprint_clearing_enabled = False
+        self.transformed_footprint = np.zeros((0, 2), dtype=np.float64)
         self.map_received = False
         self.has_updated_data = False
         # The window of this layer's grid (cells) changed since the last
@@ -119,6 +124,7 @@ class StaticLayer(CostmapLayer):
         unknown = param_int(host, "unknown_cost_value", -1)
         self.trinary_costmap = param_bool(host, "trinary_costmap", True)
         self.max_map_cells = param_int(host, "max_map_cells", DEFAULT_MAX_MAP_CELLS)
+        self.footprint_clearing_enabled = param_bool(host, "footprint_clearing_enabled", False)
 
         # Both are unsigned char members in the reference.
         self.lethal_threshold = max(min(lethal, 100), 0)
@@ -314,11 +320,18 @@ class StaticLayer(CostmapLayer):
         max_y = max(wy, max_y)
 
         self.has_updated_data = False
+        if self.footprint_clearing_enabled:
+            # Nav2's updateFootprint: only reached when the bounds pass is
+            # (a rolling costmap, or new data); the last footprint stays otherwise
+            min_x, min_y, max_x, max_y = self.touch_footprint(robot_x, robot_y, robot_yaw, min_x, min_y, max_x, max_y)
         return min_x, min_y, max_x, max_y
 
     def update_costs(self, master_grid, min_i, min_j, max_i, max_j):
         if not self.map_received:
             return
+        if self.footprint_clearing_enabled and self.enabled:
+            # Nav2: the footprint is cleared in this layer's own costs, for good
+            self.set_convex_polygon_cost(self.transformed_footprint, cost_values.FREE_SPACE)
         if not self.layered_costmap.is_rolling():
             # Same geometry as the master: merge cell for cell.
             if self.use_maximum:
