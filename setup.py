@@ -11,6 +11,7 @@ setup(**generate_distutils_setup(
         "costmap_2d_py.kernels",
         "costmap_2d_py.layers",
         "costmap_2d_py.ros",
+        "costmap_2d_py.tools",
     ],
     package_dir={"": "src"},
 ))

@@ -333,14 +333,16 @@ def voxel_grid_message(voxel_grid):
 
 
 class _PackedPointCloud(PointCloud):
-    """sensor_msgs/PointCloud whose points are an (N, 3) float32 array,
-    serialized as one block (genpy would build a Point32 object per point)."""
+    """sensor_msgs/PointCloud whose points are an (N, 3) float32 array and
+    whose channels are (name, (N,) float32 values) pairs, each serialized as
+    one block (genpy would build a Point32 object per point)."""
 
-    __slots__ = ("packed_points",)
+    __slots__ = ("packed_points", "packed_channels")
 
     def __init__(self, *args, **kwds):
         super().__init__(*args, **kwds)
         self.packed_points = np.zeros((0, 3), dtype=np.float32)
+        self.packed_channels = []
 
     def serialize(self, buff):
         head = io.BytesIO()
@@ -355,19 +357,33 @@ class _PackedPointCloud(PointCloud):
         cloud = np.ascontiguousarray(self.packed_points, dtype="<f4")
         buff.write(struct.pack("<I", cloud.shape[0]))
         buff.write(cloud.tobytes())
-        buff.write(struct.pack("<I", 0))
+        buff.write(struct.pack("<I", len(self.packed_channels)))
+        for name, values in self.packed_channels:
+            encoded = name.encode("utf-8")
+            block = np.ascontiguousarray(values, dtype="<f4")
+            buff.write(struct.pack("<I", len(encoded)))
+            buff.write(encoded)
+            buff.write(struct.pack("<I", block.shape[0]))
+            buff.write(block.tobytes())
 
 
 def point_cloud_message(light):
-    """{header {frame_id, stamp}, points (N, 3) float32, channels []} ->
-    sensor_msgs/PointCloud (the voxel layer's clearing_endpoints)."""
+    """{header {frame_id, stamp}, points (N, 3) float32, channels [{name,
+    values (N,) float32}, ...]} -> sensor_msgs/PointCloud (the voxel layer's
+    clearing_endpoints, costmap_2d_cloud's voxel clouds)."""
     header = _field(light, "header")
     points = np.asarray(_field(light, "points"), dtype=np.float32).reshape(-1, 3)
-    if _field(light, "channels"):
-        raise ValueError("PointCloud channels are not supported by the packed conversion")
+    channels = []
+    for channel in _field(light, "channels") or ():
+        values = np.asarray(_field(channel, "values"), dtype=np.float32).reshape(-1)
+        if values.shape[0] != points.shape[0]:
+            raise ValueError("PointCloud channel %r has %d values for %d points"
+                             % (_field(channel, "name"), values.shape[0], points.shape[0]))
+        channels.append((str(_field(channel, "name")), values))
     msg = _PackedPointCloud()
     msg.header = make_header(_field(header, "frame_id", ""), _field(header, "stamp", 0.0))
     msg.packed_points = points
+    msg.packed_channels = channels
     return msg
 
 
