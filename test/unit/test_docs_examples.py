@@ -468,7 +468,7 @@ def test_documented_static_layer_defaults_are_the_codes():
               "lethal_cost_threshold": layer.lethal_threshold,
               "unknown_cost_value": -1 if layer.unknown_cost_value == 255 else layer.unknown_cost_value,
               "trinary_costmap": layer.trinary_costmap, "enabled": layer.enabled,
-              "max_map_cells": layer.max_map_cells}
+              "max_map_cells": layer.max_map_cells, "footprint_clearing_enabled": layer.footprint_clearing_enabled}
     documented = {name: documented_value(default) for section, name, _, default, _ in parameter_rows()
                   if section == "Static layer"}
     assert documented == actual
@@ -482,6 +482,8 @@ SECTION_MODULES = {
     "Obstacle layer": ["layers/obstacle_layer.py"],
     "Voxel layer": ["layers/voxel_layer.py"],
     "Inflation layer": ["layers/inflation_layer.py"],
+    "Denoise layer": ["layers/denoise_layer.py"],
+    "Costmap filters: keepout and speed": ["filters/costmap_filter.py", "filters/speed_filter.py"],
 }
 
 
