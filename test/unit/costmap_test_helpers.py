@@ -23,6 +23,7 @@ the inflation tests were first written against (what ObstacleLayer does
 with such observations); `add_observation` still accepts it.
 """
 
+import math
 from types import SimpleNamespace as NS
 
 import numpy as np
@@ -241,3 +242,31 @@ def add_inflation_layer(layers, node):
     layer.initialize(layers, "inflation", node.layer_host("inflation"), node.root)
     layers.add_plugin(layer)
     return layer
+
+
+def nav2_raytrace_cells(x0, y0, x1, y1, max_length, min_length):
+    """The cells, in order, of Nav2's Costmap2D::raytraceLine with min_length,
+    written out plainly: the start moves min_length cells along the ray
+    (truncated), the Bresenham walk from there is cut with the whole ray's
+    length; a ray shorter than min_length visits nothing."""
+    dx_full, dy_full = x1 - x0, y1 - y0
+    dist = math.hypot(dx_full, dy_full)
+    if dist < min_length:
+        return []
+    sx, sy = (int(x0 + dx_full / dist * min_length), int(y0 + dy_full / dist * min_length)) if dist > 0 else (x0, y0)
+    dx, dy = x1 - sx, y1 - sy
+    scale = 1.0 if dist == 0 else min(1.0, max_length / dist)
+    if abs(dx) >= abs(dy):
+        da, db, step_a, step_b = abs(dx), abs(dy), (1 if dx > 0 else -1, 0), (0, 1 if dy > 0 else -1)
+    else:
+        da, db, step_a, step_b = abs(dy), abs(dx), (0, 1 if dy > 0 else -1), (1 if dx > 0 else -1, 0)
+    error, x, y, cells = da // 2, sx, sy, []
+    for _ in range(min(int(scale * da), da)):
+        cells.append((x, y))
+        x, y = x + step_a[0], y + step_a[1]
+        error += db
+        if error >= da:
+            x, y = x + step_b[0], y + step_b[1]
+            error -= da
+    cells.append((x, y))
+    return cells

@@ -15,6 +15,7 @@ from costmap_2d_py.layers.obstacle_layer import ObstacleLayer
 from costmap_2d_py.observation import Observation
 
 from costmap_test_helpers import (
+    nav2_raytrace_cells,
     MAX_Z,
     TEN_BY_TEN,
     TestNode,
@@ -774,33 +775,6 @@ def test_no_return_readings_are_kept_and_named_once_a_minute():
 
 
 # -- Nav2's obstacle_min_range / raytrace_min_range ------------------------------------------------
-def nav2_min_ray_cells(x0, y0, x1, y1, max_length, min_length):
-    """Nav2's Costmap2D::raytraceLine with min_length, written out plainly: the
-    start moves min_length cells along the ray, the walk is cut with the
-    whole ray's length."""
-    dx_full, dy_full = x1 - x0, y1 - y0
-    dist = math.hypot(dx_full, dy_full)
-    if dist < min_length:
-        return []
-    sx, sy = (int(x0 + dx_full / dist * min_length), int(y0 + dy_full / dist * min_length)) if dist > 0 else (x0, y0)
-    dx, dy = x1 - sx, y1 - sy
-    scale = 1.0 if dist == 0 else min(1.0, max_length / dist)
-    if abs(dx) >= abs(dy):
-        da, db, step_a, step_b = abs(dx), abs(dy), (1 if dx > 0 else -1, 0), (0, 1 if dy > 0 else -1)
-    else:
-        da, db, step_a, step_b = abs(dy), abs(dx), (0, 1 if dy > 0 else -1), (1 if dx > 0 else -1, 0)
-    error, x, y, cells = da // 2, sx, sy, []
-    for _ in range(min(int(scale * da), da)):
-        cells.append((x, y))
-        x, y = x + step_a[0], y + step_a[1]
-        error += db
-        if error >= da:
-            x, y = x + step_b[0], y + step_b[1]
-            error -= da
-    cells.append((x, y))
-    return sorted(set(cells))
-
-
 def test_obstacle_min_range_keeps_near_points_from_marking():
     node, layers, olayer = make_grid_layer()
     olayer.costmap[:] = FREE_SPACE
@@ -828,8 +802,8 @@ def test_raytrace_min_range_starts_the_trace_along_the_ray(end, raytrace_range, 
     obs = Observation((0.5, 5.5, 0.0), [[end[0], end[1], 0.0]], 100.0, raytrace_range,
                       raytrace_min_range=raytrace_min_range)
     bounds = olayer.raytrace_freespace(obs, *INIT)
-    expected = nav2_min_ray_cells(0, 5, int(end[0]), int(end[1]), math.ceil(raytrace_range),
-                                  math.ceil(raytrace_min_range))
+    expected = sorted(set(nav2_raytrace_cells(0, 5, int(end[0]), int(end[1]), math.ceil(raytrace_range),
+                                              math.ceil(raytrace_min_range))))
     assert free_cells(olayer) == expected
     full = math.hypot(end[0] - 0.5, end[1] - 5.5)
     if full < raytrace_min_range:
