@@ -1,7 +1,7 @@
 """Voxel grid -> the marked and unknown voxel clouds of costmap_2d's costmap_2d_cloud, in numpy.
 
-`rosrun costmap_2d_py costmap_2d_cloud` (costmap_2d_py.ros.costmap_2d_cloud)
-publishes what this module computes, for every costmap_2d_py/VoxelGrid on
+`rosrun costmap_2d_py costmap_2d_cloud` (this module's main, with its ROS
+side in ros/voxel_cloud_io.py) publishes what this module computes, for every costmap_2d_py/VoxelGrid on
 `voxel_grid`: the centres of its MARKED voxels on `voxel_marked_cloud` and
 of its UNKNOWN voxels on `voxel_unknown_cloud` (sensor_msgs/PointCloud),
 each point with one "rgb" channel value, as costmap_2d_cloud.cpp does:
@@ -18,6 +18,8 @@ each point with one "rgb" channel value, as costmap_2d_cloud.cpp does:
 
 Nothing loops over voxels in Python.
 """
+
+import sys
 
 import numpy as np
 
@@ -85,3 +87,21 @@ def voxel_clouds(data, size_x, size_y, size_z, origin, resolutions):
         index, z_index = np.nonzero(statuses == int(status))  # row-major: column (y, x), then z
         clouds.append(_centres(index, z_index, int(size_x), origin, resolutions))
     return clouds[0], clouds[1]
+
+
+def clouds(voxels):
+    """A voxel grid as arrays ({"data", "size" (x, y, z), "origin", "resolutions"},
+    see ros.markers_io.voxel_grid_arrays) -> ((marked points, rgb value),
+    (unknown points, rgb value)): costmap_2d_cloud's two clouds."""
+    marked, unknown = voxel_clouds(voxels["data"], *voxels["size"], voxels["origin"], voxels["resolutions"])
+    return (marked, rgb_value(int(MARKED))), (unknown, rgb_value(int(UNKNOWN)))
+
+
+def main(argv=None):
+    from ..ros.voxel_cloud_io import VoxelCloudNode
+
+    return VoxelCloudNode("costmap_2d_cloud", list(sys.argv if argv is None else argv)).run(clouds)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
