@@ -186,3 +186,17 @@ def test_in_a_layered_costmap():
     costs = layered.get_costmap().costmap
     assert int(np.count_nonzero(costs == LETHAL_OBSTACLE)) == 9
     assert np.all(costs[3:6, 3:6] == LETHAL_OBSTACLE)
+
+
+def test_a_new_mask_grows_the_bounds_once_by_its_size_in_master_cells():
+    node, layered, keepout = make_filter(KeepoutFilter)
+    layered.resize_map(40, 40, 0.5, -2.0, 1.0)
+    far = (5.0, 5.0, 5.0, 5.0)
+    assert keepout.update_bounds(0.0, 0.0, 0.0, *far) == far  # no mask yet
+    publish_maps(node, info_message(KEEPOUT_FILTER, 0.0, 1.0),
+                 mask_message(np.full((3, 6), 100), resolution=1.0, origin=(7.0, 7.0)))
+    # master cell (0, 0) centre (-1.75, 1.25) to master cell (6, 3) centre (1.25, 2.75)
+    assert keepout.update_bounds(0.0, 0.0, 0.0, *far) == (-1.75, 1.25, 5.0, 5.0)
+    assert keepout.update_bounds(0.0, 0.0, 0.0, *far) == far  # once
+    node.publish("/mask", mask_message(np.full((2, 2), 100)))
+    assert keepout.update_bounds(0.0, 0.0, 0.0, -9.0, -9.0, -8.0, -8.0) == (-9.0, -9.0, -0.75, 2.25)

@@ -13,7 +13,11 @@ half a mask cell, through worldToMapNoBounds); otherwise the transform
 mask_frame <- global_frame (latest, waiting up to transform_tolerance) takes
 each master cell centre into the mask's frame. The info message's base and
 multiplier should be 0 and 1 (an error is logged otherwise; the mask is
-used all the same). Parameters: the CostmapFilter's.
+used all the same). A new mask grows the next bounds pass once, as Nav2's
+later KeepoutFilter::updateBounds does: by the mask's width and height
+counted in master cells from the master's cell (0, 0) (so it covers the
+mask when both grids share origin and resolution). Parameters: the
+CostmapFilter's.
 """
 
 from costmap_2d_py.filters.costmap_filter import (
@@ -33,6 +37,8 @@ class KeepoutFilter(CostmapFilter):
     def __init__(self):
         super().__init__()
         self.mask_costs = None
+        # a new mask asks once for the window of its size (Nav2's has_updated_data_)
+        self.has_updated_data = False
 
     def accept_filter_info(self, msg):
         if float(msg.base) != BASE_DEFAULT or float(msg.multiplier) != MULTIPLIER_DEFAULT:
@@ -45,6 +51,26 @@ class KeepoutFilter(CostmapFilter):
         costs = mask_to_costs(mask.data)
         self.filter_mask = mask
         self.mask_costs = costs
+        self.has_updated_data = True
+
+    def update_bounds(self, robot_x, robot_y, robot_yaw, min_x, min_y, max_x, max_y):
+        """After a new mask, grow the bounds once, as Nav2 does: from the
+        centre of master cell (0, 0) to that of master cell (mask width,
+        mask height) -- the mask's size counted in the master's cells."""
+        bounds = super().update_bounds(robot_x, robot_y, robot_yaw, min_x, min_y, max_x, max_y)
+        if not self.enabled:
+            return bounds
+        with self.filter_lock:
+            if not self.has_updated_data:
+                return bounds
+            size_x, size_y = self.filter_mask.size_x, self.filter_mask.size_y
+            self.has_updated_data = False
+        min_x, min_y, max_x, max_y = bounds
+        master = self.layered_costmap.get_costmap()
+        wx, wy = master.map_to_world(0, 0)
+        min_x, min_y = min(wx, min_x), min(wy, min_y)
+        wx, wy = master.map_to_world(size_x, size_y)
+        return min_x, min_y, max(wx, max_x), max(wy, max_y)
 
     def process(self, master_grid, min_i, min_j, max_i, max_j, pose):
         with self.filter_lock:
