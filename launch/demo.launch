@@ -11,7 +11,9 @@
 
   Topics: /map, /scan, /camera/depth/points, /tf;
   /costmap_node/global_costmap/{costmap,costmap_updates,footprint} (static +
-  obstacle + inflation, frame map); /costmap_node/local_costmap/... (a 5 m
+  keepout filter + obstacle + inflation, frame map; the keepout mask on
+  /keepout_mask with its info on /costmap_filter_info, keepout:=false
+  leaves them out); /costmap_node/local_costmap/... (a 5 m
   rolling window in odom: voxel + inflation) and its voxel grid
   /costmap_node/local_costmap/voxel_layer/voxel_grid, drawn as cubes on
   /visualization_marker(_array) by costmap_markers. RViz: launch/costmap.rviz.
@@ -25,6 +27,9 @@
   <arg name="time_scale" default="1.0"/>
   <arg name="map_server" default="false"/>
   <arg name="markers" default="true"/>
+  <!-- a keepout zone (maps/demo_keepout.yaml) in the global costmap -->
+  <arg name="keepout" default="true"/>
+  <arg name="keepout_mask_file" default="$(find costmap_2d_py)/maps/demo_keepout.yaml"/>
   <arg name="output" default="log"/>
 
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
@@ -33,6 +38,21 @@
         args="$(arg map_file)" output="$(arg output)"/>
   <node if="$(arg map_server)" name="map_server" pkg="map_server" type="map_server"
         args="$(arg map_file)" output="$(arg output)"/>
+
+  <!-- the global costmap's keepout zone: a Nav2 filter mask on /keepout_mask
+       and its CostmapFilterInfo on /costmap_filter_info, both latched -->
+  <node if="$(arg keepout)" name="keepout_mask_server" pkg="costmap_2d_py" type="map_publisher"
+        args="$(arg keepout_mask_file)" output="$(arg output)">
+    <remap from="map" to="/keepout_mask"/>
+    <remap from="map_metadata" to="/keepout_mask_metadata"/>
+    <remap from="static_map" to="/keepout_static_map"/>
+  </node>
+  <node if="$(arg keepout)" name="costmap_filter_info_server" pkg="costmap_2d_py"
+        type="costmap_filter_info_server" output="$(arg output)">
+    <param name="type" value="0"/>
+    <param name="mask_topic" value="/keepout_mask"/>
+    <param name="filter_info_topic" value="/costmap_filter_info"/>
+  </node>
 
   <node name="sim_robot" pkg="costmap_2d_py" type="sim_robot" output="$(arg output)">
     <rosparam file="$(find costmap_2d_py)/config/demo/sim_robot.yaml" command="load"/>

@@ -58,6 +58,8 @@ class DemoSmoke(unittest.TestCase):
     def setUpClass(cls):
         rospy.init_node("demo_smoke_test")
         cls.expected_map = load_map(rospy.get_param("~map_file"))
+        # the global costmap's keepout zone (demo.launch's keepout mask)
+        cls.keepout = load_map(rospy.get_param("~keepout_mask_file")).data == 100
         cls.local_grids = []
         cls.footprints = {"global_costmap": [], "local_costmap": []}
         cls.lock = threading.Lock()
@@ -115,12 +117,17 @@ class DemoSmoke(unittest.TestCase):
 
         # walls: every one lethal; the laser adds a few lethal cells of its own at most
         self.assertTrue((grid[walls] == 100).all(), "map walls not lethal: %d" % int((grid[walls] != 100).sum()))
+        # the keepout zone is lethal too (the KeepoutFilter), and counts as a wall below
+        self.assertTrue(self.keepout.any())
+        self.assertTrue((grid[self.keepout] == 100).all(),
+                        "keepout zone not lethal: %d" % int((grid[self.keepout] != 100).sum()))
+        walls = walls | self.keepout
         lethal = int((grid == 100).sum())
         self.assertGreaterEqual(lethal, int(walls.sum()))
         self.assertLess(lethal, int(walls.sum()) * 1.25)
 
         dist_m = distance_to(walls, 20) * 0.05
-        free = self.expected_map.data == 0
+        free = (self.expected_map.data == 0) & ~self.keepout
         inscribed = free & (dist_m <= INSCRIBED_M)
         self.assertTrue(inscribed.any())
         self.assertTrue(np.isin(grid[inscribed], (99, 100)).all())

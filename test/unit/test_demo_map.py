@@ -50,3 +50,21 @@ def test_plan_features():
     # walls are 0.2 m: the corridor's north wall at x = -2 is rows 170..173 (y 1.0 .. 1.2)
     column = grid.data[:, int((-2.0 + 10.0) / 0.05)]
     assert (np.nonzero(column[150:200] == 100)[0] + 150).tolist() == [170, 171, 172, 173]
+
+
+def test_bundled_keepout_mask_is_the_generated_one(tmp_path):
+    bundled = load_map(os.path.join(REPO, "maps", "demo_keepout.yaml"))
+    generated = demo_map.demo_keepout_grid()
+    np.testing.assert_array_equal(bundled.data, generated.data)
+    assert (bundled.resolution, bundled.origin_x, bundled.origin_y) == (0.05, -10.0, -7.5)
+    # one 1.0 x 0.8 m zone of 100s, on free floor, the rest unknown (-1: leaves the map alone)
+    assert set(np.unique(bundled.data).tolist()) == {-1, 100}
+    assert int(np.count_nonzero(bundled.data == 100)) == 20 * 16
+    floor = demo_map.demo_floor_grid()
+    assert np.all(floor.data[bundled.data == 100] == 0)
+    assert cell(bundled, -8.1, -5.8) == 100 and cell(bundled, -7.0, -5.8) == -1
+    path = demo_map.write_demo_map(str(tmp_path), "demo_keepout", generated)
+    for ext in (".yaml", ".pgm"):
+        with open(os.path.splitext(path)[0] + ext, "rb") as a, \
+                open(os.path.join(REPO, "maps", "demo_keepout" + ext), "rb") as b:
+            assert a.read() == b.read()

@@ -16,6 +16,11 @@
 
 Pixel values are map_saver's: 254 free, 0 occupied, 205 unknown (read in
 trinary mode with occupied_thresh 0.65, free_thresh 0.196).
+
+maps/demo_keepout.yaml + .pgm is the demo's keepout mask (a Nav2 filter
+mask for the global costmap's KeepoutFilter): the floor's geometry, unknown
+everywhere but one keepout zone in the south-west corner of the hall
+(KEEPOUT_ZONES), away from the robot's loop.
 """
 
 import os
@@ -52,6 +57,7 @@ FURNITURE = [
     (-6.7, -3.2, -6.3, -2.8), (-3.7, -3.2, -3.3, -2.8), (-6.7, -5.9, -6.3, -5.5), (-3.7, -5.9, -3.3, -5.5),
 ]
 UNKNOWN_AREAS = [(7.5, 5.0, 9.3, 6.8)]  # inside the closet
+KEEPOUT_ZONES = [(-8.6, -6.2, -7.6, -5.4)]  # the keepout mask's occupied zone
 
 
 def _cell_range(lo, hi, origin, size):
@@ -88,10 +94,22 @@ def demo_floor_grid():
     return MapGrid(data, RESOLUTION, ORIGIN_X, ORIGIN_Y, 0.0)
 
 
-def write_demo_map(directory, name="demo_floor"):
-    """Write <directory>/<name>.yaml and .pgm; returns the YAML path."""
+def demo_keepout_grid():
+    """The keepout mask as map_server publishes it (MapGrid, int8): 100 in
+    KEEPOUT_ZONES, -1 (unknown) elsewhere, on the floor's cells. Unknown, not
+    free: the KeepoutFilter writes a free mask cell over an unknown master
+    cell, and the floor's unknown border is to stay unknown."""
+    pixels = np.full((HEIGHT_CELLS, WIDTH_CELLS), PIXEL_UNKNOWN, dtype=np.uint8)
+    for rect in KEEPOUT_ZONES:
+        _fill(pixels, rect, PIXEL_OCCUPIED)
+    data = np.where(pixels == PIXEL_OCCUPIED, 100, -1).astype(np.int8)
+    return MapGrid(data, RESOLUTION, ORIGIN_X, ORIGIN_Y, 0.0)
+
+
+def write_demo_map(directory, name="demo_floor", grid=None):
+    """Write <directory>/<name>.yaml and .pgm (the floor, or `grid`); returns the YAML path."""
     os.makedirs(directory, exist_ok=True)
-    yaml_path, _ = save_map(os.path.join(directory, name + ".yaml"), demo_floor_grid())
+    yaml_path, _ = save_map(os.path.join(directory, name + ".yaml"), demo_floor_grid() if grid is None else grid)
     return yaml_path
 
 
@@ -99,8 +117,9 @@ def main(argv=None):
     import argparse
 
     parser = argparse.ArgumentParser(prog="make_demo_map", description=__doc__.split("\n\n")[0])
-    parser.add_argument("directory", nargs="?", default="maps", help="where to write demo_floor.yaml/.pgm")
+    parser.add_argument("directory", nargs="?", default="maps", help="where to write demo_floor.yaml/.pgm and demo_keepout.yaml/.pgm")
     args = parser.parse_args(argv)
-    path = write_demo_map(args.directory)
-    print("wrote %s (%d x %d cells at %.2f m)" % (path, WIDTH_CELLS, HEIGHT_CELLS, RESOLUTION))
+    for name, grid in (("demo_floor", None), ("demo_keepout", demo_keepout_grid())):
+        path = write_demo_map(args.directory, name, grid)
+        print("wrote %s (%d x %d cells at %.2f m)" % (path, WIDTH_CELLS, HEIGHT_CELLS, RESOLUTION))
     return 0
