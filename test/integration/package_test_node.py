@@ -42,6 +42,13 @@ EXPECTED_PLUGINS = {
     "costmap_2d::ObstacleLayer": "costmap_2d_py.layers.obstacle_layer.ObstacleLayer",
     "costmap_2d::VoxelLayer": "costmap_2d_py.layers.voxel_layer.VoxelLayer",
     "costmap_2d::InflationLayer": "costmap_2d_py.layers.inflation_layer.InflationLayer",
+    # Nav2's layer and costmap filters, under this package's and Nav2's names
+    "costmap_2d_py::DenoiseLayer": "costmap_2d_py.layers.denoise_layer.DenoiseLayer",
+    "costmap_2d_py::KeepoutFilter": "costmap_2d_py.filters.keepout_filter.KeepoutFilter",
+    "costmap_2d_py::SpeedFilter": "costmap_2d_py.filters.speed_filter.SpeedFilter",
+    "nav2_costmap_2d::DenoiseLayer": "costmap_2d_py.layers.denoise_layer.DenoiseLayer",
+    "nav2_costmap_2d::KeepoutFilter": "costmap_2d_py.filters.keepout_filter.KeepoutFilter",
+    "nav2_costmap_2d::SpeedFilter": "costmap_2d_py.filters.speed_filter.SpeedFilter",
 }
 
 # Defaults, minima and maxima of costmap_2d's cfg files (noetic); None where
