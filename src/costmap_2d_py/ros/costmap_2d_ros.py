@@ -42,6 +42,44 @@ Without it (InMemoryHost, ReplayHost) nothing runs by itself: the caller
 steps `update_map()` and `publish_step()` in its own clock, which is how the
 offline replay reproduces the node cycle for cycle.
 
+Locks, and the one order they are taken in (a thread holding a lock takes
+only locks further down the list; every lock but dynamic_reconfigure's is
+re-entrant):
+
+ 0. a reconfigure server's own lock, held while its callback runs:
+    dynamic_reconfigure's `Server.mutex` live, `ParamReconfigure._lock`
+    offline; one per cfg (the costmap's, each layer's). A callback never
+    makes a request of its own server.
+ 1. `Costmap2DROS._configuration_lock`: the costmap's configuration (the
+    tolerance and frequencies, the footprint padding, the unpadded and
+    padded footprints, old_config), the life of the update loop thread and
+    `_shut_down`. Taken by reconfigure (Costmap2D.cfg), by every change of
+    footprint (set_unpadded_robot_footprint: the footprint topic's
+    callback, the reconfigure's re-padding) and by shutdown. Never
+    taken by the update loop thread: reconfigure and shutdown join that
+    thread while they hold it.
+ 2. the master grid's mutex, `layered_costmap.get_costmap().get_mutex()`:
+    everything an update cycle reads or writes. Held by a whole cycle (both
+    passes, and the read of the footprint it publishes), and by whatever
+    must land between two cycles: resize_map, the swap of the padded
+    footprint (set_footprint), reset_layers, every layer's reconfigure
+    (_layer_reconfigure_callback), start / stop / pause / resume (the flags
+    stop_updates, initialized, stopped), the static layer's map callbacks,
+    the publisher.
+ 3. a layer's own locks: `CostmapLayer.get_mutex()` (the voxel layer's
+    2D and voxel grids), the inflation layer's `inflation_access`.
+ 4. the obstacle layer's transform gates (`_TransformGate._lock`).
+ 5. observation buffers, the publisher's window (`Costmap2DPublisher._lock`),
+    the inflation kernels' `_PARALLEL_KERNEL_LOCK`.
+ 6. the host's locks (RosHost's shared lock, InMemoryHost's, the throttled
+    logger's), under which nothing else is taken.
+
+A service, a callback or a tool thread that reads or writes the master
+grid or a layer's grid (clearing, cost queries, raw-cost publishing) takes
+the master grid's mutex, then the layer's own lock where it has one; one
+that changes the configuration goes through reconfigure or
+set_unpadded_robot_footprint, which take lock 1.
+
 rospy is never imported by this module; RosHost is only imported when no
 host is given.
 """
@@ -195,7 +233,8 @@ class Costmap2DROS:
         self.stopped = False
         self.robot_stopped = False
         self.old_config = None
-        self._configuration_lock = threading.RLock()
+        self._configuration_lock = threading.RLock()  # lock 1 of the module docstring's order
+        self._shut_down = False  # set by shutdown(): no reconfigure restarts the loop after it
         self._update_thread = None
         self._update_stop = threading.Event()
         self._movement_thread = None
@@ -300,8 +339,22 @@ class Costmap2DROS:
             # get a live server from here when there is one to talk to.
             cfg_name = layer_config_name(plugin)
             if server_factory is not None and cfg_name is not None:
-                layer_server = layer_host.reconfigure_server(cfg_name, plugin.reconfigure)
+                layer_server = layer_host.reconfigure_server(cfg_name, self._layer_reconfigure_callback(plugin))
                 self._layer_servers.append(layer_server)
+
+    def _layer_reconfigure_callback(self, plugin):
+        """The callback of a layer's dynamic_reconfigure server: the layer's
+        reconfigure under the master grid's mutex, so that new parameters
+        land between two update cycles, never between the bounds and the
+        cost pass of one (whatever the layer; the voxel layer takes the
+        mutex itself too)."""
+        master = self.layered_costmap.get_costmap()
+
+        def reconfigure_layer(config):
+            with master.get_mutex():
+                plugin.reconfigure(config)
+
+        return reconfigure_layer
 
     # -- dynamic_reconfigure ---------------------------------------------------------
     def reconfigure(self, config):
@@ -310,6 +363,10 @@ class Costmap2DROS:
         grid (unless a layer locked its size), re-pad and re-derive the
         footprint, restart the loop."""
         with self._configuration_lock:
+            if self._shut_down:
+                # a request that waited for shutdown() to release the lock
+                self.host.debug("%s: ignoring a reconfigure after shutdown" % self.name)
+                return
             self.transform_tolerance = float(config["transform_tolerance"])
             self._stop_update_loop()
             map_update_frequency = float(config["update_frequency"])
@@ -370,11 +427,19 @@ class Costmap2DROS:
     # -- footprint -----------------------------------------------------------------
     def set_unpadded_robot_footprint(self, points):
         """Set the footprint ((N, 2) metres, robot frame) before padding; the
-        padded one goes to the LayeredCostmap."""
+        padded one goes to the LayeredCostmap.
+
+        Under the configuration lock, so that a reconfigure re-padding the
+        current footprint cannot overwrite one arriving from the topic; the
+        padded footprint is swapped under the master grid's mutex, so that
+        an update cycle publishes the footprint its layers used."""
         unpadded = footprint_mod.as_footprint(points)
-        self.unpadded_footprint = unpadded
-        self.padded_footprint = footprint_mod.pad_footprint(unpadded, self.footprint_padding)
-        self.layered_costmap.set_footprint(self.padded_footprint)
+        with self._configuration_lock:
+            padded = footprint_mod.pad_footprint(unpadded, self.footprint_padding)
+            with self.layered_costmap.get_costmap().get_mutex():
+                self.unpadded_footprint = unpadded
+                self.padded_footprint = padded
+                self.layered_costmap.set_footprint(padded)
 
     def set_unpadded_robot_footprint_polygon(self, polygon):
         """geometry_msgs/Polygon callback (any object with .points of x, y).
@@ -456,10 +521,18 @@ class Costmap2DROS:
         if pose is None:
             return False
         x, y, yaw, _ = pose
-        self.layered_costmap.update_map(x, y, yaw)
-        points = footprint_mod.transform_footprint_polygon(x, y, yaw, self.padded_footprint)
+        mutex = self.layered_costmap.get_costmap().get_mutex()
+        with mutex:
+            if self.stop_updates:
+                return False  # paused or stopped while the pose was looked up
+            self.layered_costmap.update_map(x, y, yaw)
+            footprint = self.padded_footprint  # the one this cycle's layers used
+        points = footprint_mod.transform_footprint_polygon(x, y, yaw, footprint)
         self.footprint_pub.publish(_polygon_stamped(self.global_frame, self.host.now(), points))
-        self.initialized = True
+        with mutex:
+            # a pause() or stop() that came meanwhile keeps it False
+            if not self.stop_updates:
+                self.initialized = True
         return True
 
     def publish_step(self):
@@ -551,38 +624,48 @@ class Costmap2DROS:
                and not self.initialized):
             time.sleep(0.01)
 
+    # start / stop / pause / resume change the life-cycle flags, and the
+    # layers' subscriptions, under the master grid's mutex: between two
+    # update cycles, never inside one.
     def start(self):
         """Resume after stop() (layers re-activated) or pause(); with the loop
         running, returns after the next completed update cycle."""
-        if self.stopped:
-            for plugin in self.layered_costmap.get_plugins():
-                plugin.activate()
-            self.stopped = False
-        self.stop_updates = False
+        with self.layered_costmap.get_costmap().get_mutex():
+            if self.stopped:
+                for plugin in self.layered_costmap.get_plugins():
+                    plugin.activate()
+                self.stopped = False
+            self.stop_updates = False
         self._wait_initialized()
 
     def stop(self):
         """Stop updating and deactivate every layer (unsubscribe)."""
-        self.stop_updates = True
-        for plugin in self.layered_costmap.get_plugins():
-            plugin.deactivate()
-        self.initialized = False
-        self.stopped = True
+        with self.layered_costmap.get_costmap().get_mutex():
+            self.stop_updates = True
+            for plugin in self.layered_costmap.get_plugins():
+                plugin.deactivate()
+            self.initialized = False
+            self.stopped = True
 
     def pause(self):
-        self.stop_updates = True
-        self.initialized = False
+        with self.layered_costmap.get_costmap().get_mutex():
+            self.stop_updates = True
+            self.initialized = False
 
     def resume(self):
-        self.stop_updates = False
+        with self.layered_costmap.get_costmap().get_mutex():
+            self.stop_updates = False
         self._wait_initialized()
 
     def reset_layers(self):
-        """Clear the master grid to its default value and reset every layer."""
+        """Clear the master grid to its default value and reset every layer,
+        under the master grid's mutex (as the reference): between two update
+        cycles, never inside one."""
         top = self.layered_costmap.get_costmap()
-        top.reset_map(0, 0, top.get_size_in_cells_x(), top.get_size_in_cells_y())
-        for plugin in self.layered_costmap.get_plugins():
-            plugin.reset()
+        with top.get_mutex():
+            top.reset_map(0, 0, top.get_size_in_cells_x(), top.get_size_in_cells_y())
+            for plugin in self.layered_costmap.get_plugins():
+                plugin.reset()
 
     def shutdown(self):
         """Stop the threads and the servers and drop the topics (the
@@ -592,6 +675,7 @@ class Costmap2DROS:
             self._movement_thread.join()
         self._movement_thread = None
         with self._configuration_lock:
+            self._shut_down = True
             self._stop_update_loop()
         for server in [self._reconfigure_server] + self._layer_servers:
             if server is not None:
