@@ -527,7 +527,9 @@ def documented_parameters_as_read():
     """Run what reads each section's parameters on recording hosts, with nothing set but what it needs to
     start: {section: {table index: (the table's namespace, reads, context)}}; context maps a documented
     default that is not a literal, and a parameter searched for and found nowhere, to the code's value."""
+    from costmap_2d_py.filters.speed_filter import SpeedFilter
     from costmap_2d_py.layered_costmap import LayeredCostmap
+    from costmap_2d_py.layers.denoise_layer import DenoiseLayer
     from costmap_2d_py.layers.inflation_layer import InflationLayer
     from costmap_2d_py.layers.obstacle_layer import ObstacleLayer
     from costmap_2d_py.layers.static_layer import StaticLayer
@@ -545,9 +547,11 @@ def documented_parameters_as_read():
     costmap_ros.shutdown()
     found["The costmap (Costmap2DROS)"] = {0: ("/costmap_node/costmap", reads, {})}
 
-    def layer_reads(cls, source=None):
+    def layer_reads(cls, source=None, params=None):
         ns = "/costmap_node/costmap/layer"
-        params = {"observation_sources": source, source: {"data_type": "LaserScan"}} if source else {}
+        params = dict(params or {})
+        if source:
+            params.update({"observation_sources": source, source: {"data_type": "LaserScan"}})
         host, reads = recording_host("/", {"costmap_node": {"costmap": {"layer": params}}})
         layered = LayeredCostmap("map", False, False)
         layer = cls()
@@ -560,12 +564,18 @@ def documented_parameters_as_read():
     found["Static layer"] = {0: (ns, reads, context)}
     ns, reads, context, layer = layer_reads(ObstacleLayer, source="front_scan")
     buffer, = layer.observation_buffers
-    source_context = dict(context, obstacle_range=buffer.obstacle_range, raytrace_range=buffer.raytrace_range)
+    source_context = dict(context, obstacle_range=buffer.obstacle_range, raytrace_range=buffer.raytrace_range,
+                          obstacle_min_range=buffer.obstacle_min_range, raytrace_min_range=buffer.raytrace_min_range)
     found["Obstacle layer"] = {0: (ns, reads, context), 1: (ns + "/front_scan", reads, source_context)}
     ns, reads, context, _ = layer_reads(VoxelLayer)
     found["Voxel layer"] = {0: (ns, reads, context)}
     ns, reads, context, _ = layer_reads(InflationLayer)
     found["Inflation layer"] = {0: (ns, reads, context)}
+    ns, reads, context, _ = layer_reads(DenoiseLayer)
+    found["Denoise layer"] = {0: (ns, reads, context)}
+    # the speed filter reads the common filter parameters and its own; the info topic must be set to start
+    ns, reads, context, _ = layer_reads(SpeedFilter, params={"filter_info_topic": "/costmap_filter_info"})
+    found["Costmap filters: keepout and speed"] = {0: (ns, reads, context)}
     return found
 
 
