@@ -1,5 +1,5 @@
-# Build description of costmap_2d_py: a pure-Python catkin package with one
-# message, five dynamic_reconfigure configs and rostest integration tests.
+# Build description of costmap_2d_py: a pure-Python catkin package with its
+# messages and services, five dynamic_reconfigure configs and rostest integration tests.
 cmake_minimum_required(VERSION 3.0.2)
 project(costmap_2d_py)
 
@@ -19,6 +19,12 @@ add_message_files(FILES
   CostmapMetaData.msg
   CostmapUpdate.msg
   VoxelGrid.msg
+)
+add_service_files(FILES
+  ClearCostmapAroundRobot.srv
+  ClearCostmapExceptRegion.srv
+  ClearEntireCostmap.srv
+  GetCosts.srv
 )
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 

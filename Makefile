@@ -49,6 +49,7 @@ APT_PACKAGES := \
 	python3-numpy python3-numba python3-yaml python3-pil python3-tqdm \
 	python3-visualization-msgs ros-visualization-msgs \
 	python3-dask python3-distributed python3-matplotlib \
+	python3-diagnostic-updater python3-diagnostic-msgs ros-diagnostic-msgs \
 	python3-pytest
 
 .PHONY: deps build unit rostest run-unit run-rostest test demo bench soak clean

@@ -24,6 +24,8 @@
   <depend>map_msgs</depend>
   <depend>laser_geometry</depend>
   <depend>dynamic_reconfigure</depend>
+  <depend>diagnostic_msgs</depend>
+  <exec_depend>diagnostic_updater</exec_depend>
 
   <build_depend>message_generation</build_depend>
   <exec_depend>message_runtime</exec_depend>

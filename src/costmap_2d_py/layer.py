@@ -81,6 +81,16 @@ class Layer:
     def get_name(self):
         return self.name
 
+    def get_short_name(self):
+        """The plugin's name in the costmap's `plugins` list: `name` after its last "/"."""
+        return self.name.rsplit("/", 1)[-1]
+
+    def is_clearable(self):
+        """Whether the clear_around_robot / clear_except_region services clear
+        this layer when no layer is named (Nav2's isClearable). A layer with
+        its own grid that forgets sensor data says True."""
+        return False
+
     def get_footprint(self):
         return self.layered_costmap.get_footprint()
 
@@ -180,3 +190,42 @@ class CostmapLayer(Layer, Costmap2D):
         inside = ys[:, None] & xs[None, :]
         # The reference skips the cells for which (inside != invert) holds.
         grid[inside == bool(invert_area)] = _NO_INFORMATION
+
+    def clear_window(self, start_x, start_y, end_x, end_y, inside=True):
+        """Nav2's CostmapLayer::clearArea: the cell window [start_x, end_x) x
+        [start_y, end_y), clamped into the grid, set to NO_INFORMATION
+        (inside=True), or every cell outside it (inside=False). The layer is
+        not current until its next update, as in Nav2. Returns the clamped
+        window (x0, y0, x1, y1)."""
+        x0, x1 = (min(max(int(v), 0), self.size_x) for v in (start_x, end_x))
+        y0, y1 = (min(max(int(v), 0), self.size_y) for v in (start_y, end_y))
+        with self.get_mutex():
+            self.current = False
+            grid = self.costmap
+            if inside:
+                grid[y0:y1, x0:x1] = _NO_INFORMATION
+            elif x0 >= x1 or y0 >= y1:
+                grid[:, :] = _NO_INFORMATION
+            else:
+                grid[:y0, :] = _NO_INFORMATION
+                grid[y1:, :] = _NO_INFORMATION
+                grid[y0:y1, :x0] = _NO_INFORMATION
+                grid[y0:y1, x1:] = _NO_INFORMATION
+        return x0, y0, x1, y1
+
+    def clear_region_around(self, x, y, reset_distance, inside=True):
+        """Nav2's clearLayerRegion: the square of side reset_distance (metres)
+        centred on (x, y), its corners taken to cells with
+        world_to_map_enforce_bounds, cleared with clear_window (inside=True:
+        the square, False: all but the square); then the whole grid is
+        asked for as extra bounds, so the next cycle recomputes the master
+        everywhere. Returns the cell window (x0, y0, x1, y1) used."""
+        start_x = x - reset_distance / 2
+        start_y = y - reset_distance / 2
+        with self.get_mutex():
+            cx0, cy0 = self.world_to_map_enforce_bounds(start_x, start_y)
+            cx1, cy1 = self.world_to_map_enforce_bounds(start_x + reset_distance, start_y + reset_distance)
+            window = self.clear_window(cx0, cy0, cx1, cy1, inside)
+            ox, oy = self.origin_x, self.origin_y
+            self.add_extra_bounds(ox, oy, ox + self.get_size_in_meters_x(), oy + self.get_size_in_meters_y())
+        return window

@@ -6,6 +6,7 @@ master grid is reset inside it, then every enabled layer writes its costs
 into that window, in plugin order.
 """
 
+import math
 import threading
 
 import numpy as np
@@ -158,6 +159,78 @@ class LayeredCostmap:
             # noetic: initialised by the first update that wrote a window
             # (Costmap2DROS publishes only from then on), not by resize_map
             self.initialized = True
+
+    # -- clearing (what the clearing services call) -------------------------------
+    def get_plugin(self, name):
+        """The plugin called `name` (its name in `plugins`, or its full
+        "<costmap>/<name>"), or None."""
+        for plugin in self.plugins:
+            if name in (plugin.get_short_name(), plugin.get_name()):
+                return plugin
+        return None
+
+    def get_named_plugins(self, names, field="plugins"):
+        """The plugins called `names` (see get_plugin), each once; ValueError naming the first unknown one."""
+        found = []
+        for name in names:
+            plugin = self.get_plugin(name)
+            if plugin is None:
+                known = ", ".join(p.get_short_name() for p in self.plugins) or "none"
+                raise ValueError("%s: no layer named %r (layers: %s)" % (field, name, known))
+            if plugin not in found:
+                found.append(plugin)
+        return found
+
+    def reset_layers(self, names=()):
+        """Reset layers, under the master grid's mutex, as Costmap2DROS's
+        resetLayers: with no names, the master grid to its default value and
+        every plugin reset; with names (see get_plugin), only those plugins,
+        each layer with a grid then asking for the whole map as extra
+        bounds so the next cycle recomputes the master everywhere. An
+        unknown name raises ValueError before anything changes. Returns the
+        plugins reset."""
+        with self.costmap.get_mutex():
+            plugins = self.get_named_plugins(names) if names else list(self.plugins)
+            if not names:
+                top = self.costmap
+                top.reset_map(0, 0, top.get_size_in_cells_x(), top.get_size_in_cells_y())
+            for plugin in plugins:
+                plugin.reset()
+                if names and hasattr(plugin, "add_extra_bounds"):
+                    ox, oy = plugin.origin_x, plugin.origin_y
+                    plugin.add_extra_bounds(ox, oy, ox + plugin.get_size_in_meters_x(),
+                                            oy + plugin.get_size_in_meters_y())
+            return plugins
+
+    def clear_region(self, x, y, reset_distance, inside=True, names=()):
+        """Nav2's clearRegion around (x, y) metres in the global frame: in
+        every clearable plugin (or the named ones, which must keep a grid),
+        the square of side reset_distance (metres) centred there is cleared
+        (inside=True, clear_around_robot) or everything but it
+        (inside=False, clear_except_region); see
+        CostmapLayer.clear_region_around. Under the master grid's mutex.
+        ValueError, with nothing changed, for a reset_distance that is not
+        finite and >= 0, a non-finite position or a bad name. Returns
+        [(plugin, (x0, y0, x1, y1))]."""
+        for field, value in (("reset_distance", reset_distance), ("x", x), ("y", y)):
+            try:
+                finite = math.isfinite(float(value))
+            except (TypeError, ValueError):
+                finite = False
+            if not finite:
+                raise ValueError("%s: %r is not a finite number" % (field, value))
+        if reset_distance < 0:
+            raise ValueError("reset_distance: %r is negative" % (reset_distance,))
+        with self.costmap.get_mutex():
+            if names:
+                plugins = self.get_named_plugins(names)
+                for plugin in plugins:
+                    if not hasattr(plugin, "clear_region_around"):
+                        raise ValueError("plugins: layer %r keeps no grid of its own, there is nothing to clear"
+                                         % plugin.get_short_name())
+            else:
+                plugins = [p for p in self.plugins if p.is_clearable() and hasattr(p, "clear_region_around")]
+            return [(p, p.clear_region_around(x, y, reset_distance, inside)) for p in plugins]
 
     def is_current(self):
         """True when every enabled plugin is current."""

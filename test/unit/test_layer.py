@@ -162,3 +162,69 @@ def test_layer_defaults():
     assert not layer.is_current() and not layer.is_enabled()
     assert layer.update_bounds(0.0, 0.0, 0.0, 1.0, 2.0, 3.0, 4.0) == (1.0, 2.0, 3.0, 4.0)
     assert CostmapLayer().is_discretized()
+
+
+def _filled(size_x, size_y, value=7, resolution=1.0, origin=(0.0, 0.0)):
+    layer = CostmapLayer()
+    layer.resize_map(size_x, size_y, resolution, origin[0], origin[1])
+    layer.costmap[:, :] = value
+    layer.current = True
+    return layer
+
+
+def test_layer_is_not_clearable_by_default_and_short_name_drops_the_costmap():
+    layer = CostmapLayer()
+    layer.name = "local_costmap/obstacle_layer"
+    assert not layer.is_clearable()
+    assert layer.get_short_name() == "obstacle_layer"
+
+
+def test_clear_window_inside_clears_the_half_open_window_only():
+    # Nav2's clearArea (invert false): cells start <= c < end, nothing else
+    layer = _filled(6, 5)
+    assert layer.clear_window(1, 2, 4, 4, inside=True) == (1, 2, 4, 4)
+    expected = np.full((5, 6), 7)
+    expected[2:4, 1:4] = U
+    assert layer.costmap.tolist() == expected.tolist()
+    assert not layer.current
+
+
+def test_clear_window_outside_keeps_the_half_open_window_only():
+    layer = _filled(6, 5)
+    layer.clear_window(1, 2, 4, 4, inside=False)
+    expected = np.full((5, 6), U)
+    expected[2:4, 1:4] = 7
+    assert layer.costmap.tolist() == expected.tolist()
+
+
+def test_clear_window_clamps_into_the_grid_and_an_empty_window_keeps_nothing_outside():
+    layer = _filled(4, 3)
+    assert layer.clear_window(-5, -1, 99, 2, inside=True) == (0, 0, 4, 2)
+    assert layer.costmap.tolist() == [[U] * 4, [U] * 4, [7] * 4]
+    layer = _filled(4, 3)
+    layer.clear_window(2, 2, 2, 3, inside=False)  # zero-width window: every cell is outside
+    assert (layer.costmap == U).all()
+
+
+def test_clear_region_around_uses_the_enforced_bounds_corners_and_asks_for_the_whole_map():
+    # 0.5 m cells from (-1, -1): the square of side 1.2 around (0.3, 0.4)
+    # runs from (-0.3, -0.2) to (0.9, 1.0): cells floor((v + 1) / 0.5)
+    layer = _filled(10, 8, resolution=0.5, origin=(-1.0, -1.0))
+    window = layer.clear_region_around(0.3, 0.4, 1.2, inside=True)
+    x0, y0 = int((-0.3 + 1.0) // 0.5), int((-0.2 + 1.0) // 0.5)
+    x1, y1 = int((0.9 + 1.0) // 0.5), int((1.0 + 1.0) // 0.5)
+    assert window == (x0, y0, x1, y1) == (1, 1, 3, 4)
+    expected = np.full((8, 10), 7)
+    expected[y0:y1, x0:x1] = U
+    assert layer.costmap.tolist() == expected.tolist()
+    assert layer.has_extra_bounds
+    assert (layer.extra_min_x, layer.extra_min_y) == (-1.0, -1.0)
+    assert (layer.extra_max_x, layer.extra_max_y) == (-1.0 + 9.5 * 0.5, -1.0 + 7.5 * 0.5)
+
+
+def test_clear_region_around_past_the_map_edge_keeps_the_last_column():
+    # the far corner is clamped to the last cell, and the window excludes it (Nav2)
+    layer = _filled(5, 5)
+    assert layer.clear_region_around(4.0, 4.0, 10.0, inside=True) == (0, 0, 4, 4)
+    assert (layer.costmap[:4, :4] == U).all()
+    assert (layer.costmap[4, :] == 7).all() and (layer.costmap[:, 4] == 7).all()

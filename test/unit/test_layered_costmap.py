@@ -258,3 +258,102 @@ def test_growing_bounds_is_not_warned():
     costmap.add_plugin(Recorder("b", []))
     costmap.update_map(0.0, 0.0, 0.0)
     assert host.messages("warn") == []
+
+
+# -- clearing -------------------------------------------------------------------
+
+from costmap_2d_py.layer import CostmapLayer  # noqa: E402
+
+
+class GridLayer(CostmapLayer):
+    """A layer with its own grid, filled with `value`; reset() records itself."""
+
+    def __init__(self, name, value, clearable):
+        super().__init__()
+        self.name = name
+        self.value = value
+        self.clearable = clearable
+        self.resets = 0
+        self.enabled = True
+        self.current = True
+
+    def is_clearable(self):
+        return self.clearable
+
+    def match_size(self):
+        super().match_size()
+        self.costmap[:, :] = self.value
+
+    def reset(self):
+        self.resets += 1
+
+
+def clearing_setup():
+    costmap = LayeredCostmap("map", False, False)
+    obstacle = GridLayer("costmap/obstacle_layer", 254, True)
+    static = GridLayer("costmap/static_layer", 100, False)
+    plain = Recorder("costmap/inflation_layer", [])
+    for plugin in (static, obstacle, plain):
+        costmap.add_plugin(plugin)
+        plugin.layered_costmap = costmap
+    costmap.resize_map(8, 6, 0.5, 0.0, 0.0)
+    costmap.costmap.costmap[:, :] = 9
+    return costmap, static, obstacle, plain
+
+
+def test_clear_region_clears_only_clearable_layers_by_default():
+    costmap, static, obstacle, plain = clearing_setup()
+    cleared = costmap.clear_region(2.0, 1.5, 1.0, inside=True)
+    # square (1.5, 1.0)-(2.5, 2.0): cells x [3, 5), y [2, 4)
+    assert [(p.get_short_name(), w) for p, w in cleared] == [("obstacle_layer", (3, 2, 5, 4))]
+    expected = np.full((6, 8), 254)
+    expected[2:4, 3:5] = NO_INFORMATION
+    assert obstacle.costmap.tolist() == expected.tolist()
+    assert (static.costmap == 100).all()
+    assert (costmap.costmap.costmap == 9).all()  # the master follows at the next cycle
+
+
+def test_clear_region_outside_and_with_named_layers():
+    costmap, static, obstacle, plain = clearing_setup()
+    cleared = costmap.clear_region(2.0, 1.5, 1.0, inside=False, names=["static_layer"])
+    assert [p for p, _ in cleared] == [static]
+    expected = np.full((6, 8), NO_INFORMATION)
+    expected[2:4, 3:5] = 100
+    assert static.costmap.tolist() == expected.tolist()
+    assert (obstacle.costmap == 254).all()
+
+
+def test_clear_region_refuses_bad_values_and_changes_nothing():
+    costmap, static, obstacle, plain = clearing_setup()
+    for kwargs, text in (({"reset_distance": float("nan")}, "reset_distance"),
+                         ({"reset_distance": float("inf")}, "reset_distance"),
+                         ({"reset_distance": -1.0}, "negative"),
+                         ({"reset_distance": 1.0, "names": ["obstacle_layer", "nope"]}, "'nope'"),
+                         ({"reset_distance": 1.0, "names": ["inflation_layer"]}, "no grid")):
+        try:
+            costmap.clear_region(2.0, 1.5, inside=True, **kwargs)
+        except ValueError as exc:
+            assert text in str(exc)
+        else:
+            raise AssertionError("accepted %r" % (kwargs,))
+    assert (obstacle.costmap == 254).all() and (static.costmap == 100).all()
+    assert not obstacle.has_extra_bounds
+
+
+def test_reset_layers_all_and_named():
+    costmap, static, obstacle, plain = clearing_setup()
+    assert costmap.reset_layers() == [static, obstacle, plain]
+    assert (costmap.costmap.costmap == FREE_SPACE).all()
+    assert (static.resets, obstacle.resets) == (1, 1)
+    costmap.costmap.costmap[:, :] = 9
+    assert costmap.reset_layers(["obstacle_layer", "costmap/obstacle_layer"]) == [obstacle]
+    assert (static.resets, obstacle.resets) == (1, 2)
+    assert (costmap.costmap.costmap == 9).all()
+    assert obstacle.has_extra_bounds and not static.has_extra_bounds
+    try:
+        costmap.reset_layers(["voxel_layer"])
+    except ValueError as exc:
+        assert "voxel_layer" in str(exc) and "static_layer, obstacle_layer, inflation_layer" in str(exc)
+    else:
+        raise AssertionError("an unknown layer was accepted")
+    assert obstacle.resets == 2

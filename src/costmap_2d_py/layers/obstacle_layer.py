@@ -291,6 +291,9 @@ class ObstacleLayer(CostmapLayer):
                 entry["sub"].unregister()
                 entry["sub"] = None
 
+    def is_clearable(self):
+        return True
+
     def reset(self):
         self.deactivate()
         self.reset_maps()
