@@ -432,6 +432,11 @@ class Host:
     def advertise(self, topic, type_name, latch=False, queue_size=1):
         raise NotImplementedError
 
+    # services: handler(request) gets the request (attribute access only) and
+    # returns a dict of the response's fields; the handle has shutdown()
+    def advertise_service(self, name, type_name, handler):
+        raise NotImplementedError
+
     # transforms: `stamp` is float seconds (0 = the latest) or anything with
     # secs and nsecs (a header stamp, a Stamp), which stays exact
     def lookup_transform(self, target_frame, source_frame, stamp, timeout=0.0):
@@ -539,6 +544,18 @@ class _Bus:
         return len(subs)
 
 
+class _Service:
+    def __init__(self, registry, name, type_name, handler):
+        self._registry = registry
+        self.name = name
+        self.type_name = type_name
+        self.handler = handler
+
+    def shutdown(self):
+        if self._registry.get(self.name) is self:
+            del self._registry[self.name]
+
+
 class InMemoryHost(Host):
     """A host with no ROS at all: parameters in a ParamStore, topics on an
     in-memory bus (messages delivered synchronously when `publish` is
@@ -619,6 +636,22 @@ class InMemoryHost(Host):
 
     def publication(self, topic):
         return self._shared["bus"].publications.get(self.resolve(topic))
+
+    # services
+    def advertise_service(self, name, type_name, handler):
+        full = self.resolve(name)
+        services = self._shared.setdefault("services", {})
+        handle = _Service(services, full, type_name, handler)
+        services[full] = handle
+        return handle
+
+    def call_service(self, name, request):
+        """Call the service `name` (resolved here) as a client would: the
+        handler's response dict. KeyError when nothing offers it."""
+        return self._shared.setdefault("services", {})[self.resolve(name)].handler(request)
+
+    def service_names(self):
+        return sorted(self._shared.setdefault("services", {}))
 
     # transforms
     def lookup_transform(self, target_frame, source_frame, stamp, timeout=0.0):

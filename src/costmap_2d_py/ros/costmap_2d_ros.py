@@ -237,6 +237,10 @@ class Costmap2DROS:
         if add_callback is not None:
             add_callback(self.publisher.on_new_subscription)
 
+        from .services import CostmapServices
+
+        self.services = CostmapServices(self)
+
         self.stop_updates = False
         self.initialized = True
         self.stopped = False
@@ -582,11 +586,9 @@ class Costmap2DROS:
         self._wait_initialized()
 
     def reset_layers(self):
-        """Clear the master grid to its default value and reset every layer."""
-        top = self.layered_costmap.get_costmap()
-        top.reset_map(0, 0, top.get_size_in_cells_x(), top.get_size_in_cells_y())
-        for plugin in self.layered_costmap.get_plugins():
-            plugin.reset()
+        """Clear the master grid to its default value and reset every layer
+        (under the master grid's mutex: LayeredCostmap.reset_layers)."""
+        self.layered_costmap.reset_layers()
 
     def shutdown(self):
         """Stop the threads and the servers and drop the topics (the
@@ -597,6 +599,7 @@ class Costmap2DROS:
         self._movement_thread = None
         with self._configuration_lock:
             self._stop_update_loop()
+        self.services.shutdown()
         for server in [self._reconfigure_server] + self._layer_servers:
             if server is not None:
                 server.shutdown()

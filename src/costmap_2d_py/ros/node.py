@@ -4,7 +4,8 @@
 
 As costmap_2d_node, the node is named costmap_node and runs one costmap
 named "costmap": parameters under ~costmap/ (/costmap_node/costmap/...),
-topics ~costmap/costmap, ~costmap/costmap_updates, ~costmap/footprint.
+topics ~costmap/costmap, ~costmap/costmap_updates, ~costmap/footprint,
+the costmap's services (ros/services.py) and the node's ~clear_costmaps.
 Several costmaps can share the process, and its one tf2 buffer:
 `--costmaps global_costmap,local_costmap` (or the private parameter
 ~costmaps, a list or a comma-separated string) makes one Costmap2DROS per
@@ -97,7 +98,11 @@ def main(argv=None):
             costmap.shutdown()
         return 1
 
+    from .services import NodeServices
+
+    node_services = NodeServices(host, costmaps)
     rospy.spin()
+    node_services.shutdown()
     for costmap in costmaps:
         costmap.shutdown()
     return 0

@@ -34,7 +34,7 @@ import genpy
 import rosgraph
 import rospy
 import tf2_ros
-from roslib.message import get_message_class
+from roslib.message import get_message_class, get_service_class
 from rospy.numpy_msg import numpy_msg
 
 from .. import host as host_mod
@@ -364,6 +364,16 @@ class RosHost(Host):
 
     def _throttle(self):
         return self._shared.throttle
+
+    # -- services ------------------------------------------------------------------
+    def advertise_service(self, name, type_name, handler):
+        """A rospy.Service; handler(request) returns the response's fields as a dict."""
+        service_class = get_service_class(type_name)
+        if service_class is None:
+            raise ValueError("unknown service type %r (is its package installed and built?)" % type_name)
+        response_class = service_class._response_class
+        return rospy.Service(self.resolve(name), service_class,
+                             lambda request: response_class(**handler(request)))
 
     # -- dynamic_reconfigure -------------------------------------------------------
     def reconfigure_server(self, cfg_name, callback):
