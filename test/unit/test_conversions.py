@@ -3,6 +3,7 @@ numpy_msg serialization (these tests import message classes, no master needed)."
 
 import io
 import math
+import struct
 import time
 
 import genpy
@@ -223,7 +224,7 @@ def test_voxel_grid_class_matches_costmap_2d():
 
 
 def test_voxel_grid_generated_from_the_msg_file():
-    cls = conversions._generate_voxel_grid_class()
+    cls = conversions._generate_message_class("VoxelGrid")
     assert cls._md5sum == COSTMAP_2D_VOXEL_GRID_MD5
     assert "MSG: geometry_msgs/Point32" in cls._full_text
 
@@ -282,3 +283,73 @@ def test_point_cloud_light_message_serializes_like_genpy():
     back.deserialize(packed.getvalue())
     assert [(p.x, p.y, p.z) for p in back.points] == [tuple(p) for p in points.tolist()]
     assert back.header.frame_id == "odom" and back.channels == []
+
+
+# -- exact costs -----------------------------------------------------------------
+
+
+def _raw_light():
+    from costmap_2d_py.ros.publisher import make_costmap_raw
+
+    data = (np.arange(12) * 23 % 256).astype(np.uint8)
+    return make_costmap_raw("odom", 12.5, "master", 3.25, 12.0, float(np.float32(0.05)), 4, 3, -1.5, 2.25, data)
+
+
+def test_costmap_raw_message_bytes_are_genpys_and_read_back_exactly():
+    import io
+
+    Costmap = conversions.package_message_class("Costmap")
+
+    light = _raw_light()
+    msg = conversions.to_message("costmap_2d_py/Costmap", light)
+    packed = io.BytesIO()
+    msg.serialize(packed)
+    # the same message with bytes data, serialized by genpy itself
+    plain = Costmap()
+    plain.header = conversions.make_header("odom", 12.5)
+    meta = plain.metadata
+    meta.map_load_time, meta.update_time = genpy.Time(3, 250000000), genpy.Time(12, 0)
+    meta.layer, meta.resolution, meta.size_x, meta.size_y = "master", float(np.float32(0.05)), 4, 3
+    meta.origin.position.x, meta.origin.position.y, meta.origin.orientation.w = -1.5, 2.25, 1.0
+    plain.data = light.data.tobytes()
+    reference = io.BytesIO()
+    plain.serialize(reference)
+    assert packed.getvalue() == reference.getvalue()
+    # the tail: uint32 length then the 12 costs
+    assert packed.getvalue()[-16:] == struct.pack("<I", 12) + light.data.tobytes()
+    back = Costmap().deserialize(packed.getvalue())
+    assert conversions.costmap_raw_to_array(back).tolist() == light.data.reshape(3, 4).tolist()
+    assert (back.metadata.layer, back.metadata.size_x, back.metadata.size_y) == ("master", 4, 3)
+    assert back.metadata.map_load_time == genpy.Time(3, 250000000) and back.header.stamp == genpy.Time(12, 500000000)
+
+
+def test_costmap_update_message_bytes_and_size_check():
+    import io
+
+    CostmapUpdate = conversions.package_message_class("CostmapUpdate")
+    from costmap_2d_py.ros.publisher import make_costmap_update
+
+    data = np.array([0, 1, 253, 254, 255, 7], dtype=np.uint8)
+    msg = conversions.to_message("costmap_2d_py/CostmapUpdate", make_costmap_update("map", 1.0, 5, 6, 3, 2, data))
+    packed = io.BytesIO()
+    msg.serialize(packed)
+    plain = CostmapUpdate(header=conversions.make_header("map", 1.0), x=5, y=6, size_x=3, size_y=2,
+                          data=data.tobytes())
+    reference = io.BytesIO()
+    plain.serialize(reference)
+    assert packed.getvalue() == reference.getvalue()
+    x, y, window = conversions.costmap_update_to_array(CostmapUpdate().deserialize(packed.getvalue()))
+    assert (x, y, window.tolist()) == (5, 6, [[0, 1, 253], [254, 255, 7]])
+    with pytest.raises(ValueError):
+        conversions.to_message("costmap_2d_py/CostmapUpdate", make_costmap_update("map", 1.0, 0, 0, 4, 2, data))
+
+
+def test_raw_cost_messages_generated_from_the_msg_files_match_the_built_ones():
+    # the built classes' md5 sums are what genmsg computes from msg/*.msg
+    import subprocess
+
+    for name in ("Costmap", "CostmapUpdate"):
+        generated = conversions._generate_message_class(name)
+        built = subprocess.run(["rosmsg", "md5", "costmap_2d_py/" + name], capture_output=True, text=True)
+        assert built.returncode == 0, built.stderr
+        assert generated._md5sum == built.stdout.strip()

@@ -278,3 +278,100 @@ def test_window_beyond_the_grid_is_clipped():
     update = topics.updates[-1]
     assert (update.x, update.y, update.width, update.height) == (8, 6, 2, 2)
     assert update.data.size == 4
+
+
+# -- exact costs (costmap_raw, costmap_raw_updates) --------------------------------
+
+
+class RawTopics:
+    def __init__(self, host, full=True, updates=True):
+        self.full, self.updates = [], []
+        if full:
+            host.subscribe("costmap_raw", "costmap_2d_py/Costmap", self.full.append)
+        if updates:
+            host.subscribe("costmap_raw_updates", "costmap_2d_py/CostmapUpdate", self.updates.append)
+
+
+def test_raw_topics_are_advertised_with_their_types():
+    host, _, _, _ = make()
+    raw, updates = host.publication("costmap_raw"), host.publication("costmap_raw_updates")
+    assert (raw.topic, raw.type_name) == (NS + "/costmap_raw", "costmap_2d_py/Costmap")
+    assert (updates.topic, updates.type_name) == (NS + "/costmap_raw_updates", "costmap_2d_py/CostmapUpdate")
+
+
+def test_raw_full_grid_has_the_exact_costs_and_nav2s_metadata():
+    host, costmap, publisher, _ = make(subscribe=False, now=100.0)
+    raw = RawTopics(host)
+    publisher.note_update(99.5)
+    assert publisher.publish_costmap() == "full"
+    assert raw.updates == [] and host.publication("costmap").messages == []  # no OccupancyGrid subscriber
+    msg = raw.full[0]
+    assert msg.header.frame_id == "map" and msg.header.stamp == 100.0
+    meta = msg.metadata
+    assert (meta.layer, meta.size_x, meta.size_y) == ("master", 10, 8)
+    assert meta.resolution == float(np.float32(0.05))
+    assert (meta.map_load_time, meta.update_time) == (100.0, 99.5)
+    # the corner of cell (0, 0): the cell centre less half a cell, as the OccupancyGrid's origin
+    assert (meta.origin.position.x, meta.origin.position.y) == (-1.0 + 0.025 - 0.025, 2.0 + 0.025 - 0.025)
+    assert meta.origin.orientation.w == 1.0
+    assert msg.data.dtype == np.uint8
+    assert msg.data.tolist() == [i % 256 for i in range(80)]
+    costmap.costmap[0, 0] = 77  # a copy, not a view of the live grid
+    assert msg.data[0] == 0
+
+
+def test_raw_updates_go_exactly_when_and_where_the_occupancy_updates_go():
+    host, costmap, publisher, topics = make(now=100.0)
+    raw = RawTopics(host)
+    publisher.publish_costmap()
+    host.advance(1.0)
+    costmap.costmap[3:5, 2:7] = 254
+    publisher.update_bounds(2, 7, 3, 5)
+    publisher.update_bounds(1, 3, 4, 6)  # two cycles' windows add up
+    assert publisher.publish_costmap() == "update"
+    grid_update, raw_update = topics.updates[-1], raw.updates[-1]
+    assert (raw_update.x, raw_update.y, raw_update.size_x, raw_update.size_y) == (1, 3, 6, 3)
+    assert (grid_update.x, grid_update.y, grid_update.width, grid_update.height) == (1, 3, 6, 3)
+    assert raw_update.data.tolist() == costmap.costmap[3:6, 1:7].reshape(-1).tolist()
+    assert grid_update.data.tolist() == translate_costs(costmap.costmap[3:6, 1:7]).reshape(-1).tolist()
+    assert raw_update.header.stamp == 101.0
+    assert publisher.publish_costmap() is None  # the window was emptied for both
+    assert (len(topics.updates), len(raw.updates), len(raw.full)) == (1, 1, 1)
+
+
+def test_raw_follows_always_send_full_costmap_and_map_load_time_only_moves_with_the_geometry():
+    host, costmap, publisher, _ = make(subscribe=False, always_full=True, now=10.0)
+    raw = RawTopics(host)
+    publisher.publish_costmap()
+    host.advance(1.0)
+    publisher.update_bounds(0, 1, 0, 1)
+    assert publisher.publish_costmap() == "full"
+    assert raw.updates == [] and [m.metadata.map_load_time for m in raw.full] == [10.0, 10.0]
+    host.advance(1.0)
+    costmap.update_origin(-0.9, 2.0)
+    publisher.publish_costmap()
+    assert raw.full[-1].metadata.map_load_time == 12.0
+
+
+def test_raw_updates_alone_are_built_while_only_they_have_subscribers():
+    host, costmap, publisher, _ = make(subscribe=False)
+    raw = RawTopics(host, full=False)
+    assert publisher.publish_costmap() is None  # the full grid is due: nobody takes it
+    publisher.update_bounds(0, 2, 0, 2)
+    assert publisher.publish_costmap() == "update"
+    assert len(raw.updates) == 1 and host.publication("costmap_updates").messages == []
+
+
+def test_a_new_raw_subscriber_gets_the_current_grid_and_the_occupancy_side_is_unchanged():
+    host, costmap, publisher, topics = make()
+    publisher.publish_costmap()
+    costmap.update_origin(-0.9, 2.0)
+    message = publisher.on_new_raw_subscription()
+    assert message.data.tolist() == costmap.costmap.reshape(-1).tolist()
+    assert message.metadata.origin.position.x == costmap.origin_x
+    # the OccupancyGrid's subscribers still get the new geometry as a full grid
+    assert publisher.publish_costmap() == "full"
+    sent = []
+    assert publisher.on_new_raw_subscription(sent.append) is sent[0]
+    empty_host, empty, empty_publisher, _ = make(size_x=0, size_y=0)
+    assert empty_publisher.on_new_raw_subscription() is None

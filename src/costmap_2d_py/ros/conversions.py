@@ -1,4 +1,4 @@
-"""Messages <-> numpy for the ROS shell: occupancy grids and updates, footprints, voxel grids, poses.
+"""Messages <-> numpy for the ROS shell: occupancy grids and updates, exact costs, footprints, voxel grids, poses.
 
 The one place where ROS message classes meet numpy arrays (ros_numpy's
 idea). Grids and voxel data use rospy.numpy_msg classes: their array fields
@@ -243,25 +243,34 @@ def voxel_grid_class():
     """
     global _voxel_grid_class
     if _voxel_grid_class is None:
-        try:
-            from costmap_2d_py.msg import VoxelGrid
-        except ImportError:
-            VoxelGrid = _generate_voxel_grid_class()
-        _voxel_grid_class = numpy_msg(VoxelGrid)
+        _voxel_grid_class = numpy_msg(package_message_class("VoxelGrid"))
     return _voxel_grid_class
 
 
-def _generate_voxel_grid_class():
+def package_message_class(name):
+    """This package's message class `name` ("VoxelGrid", "Costmap", ...):
+    the generated one (costmap_2d_py.msg) once the package is built; before
+    that (a source checkout used offline) one generated at run time from
+    msg/<name>.msg with genpy, the same definition and md5sum."""
+    try:
+        from costmap_2d_py import msg as package_msgs
+
+        return getattr(package_msgs, name)
+    except (ImportError, AttributeError):
+        return _generate_message_class(name)
+
+
+def _generate_message_class(name):
     import genmsg
     import genmsg.msg_loader
     import genpy.dynamic
 
     for msg_dir in _msg_dir_candidates():
-        path = os.path.join(msg_dir, "VoxelGrid.msg")
+        path = os.path.join(msg_dir, name + ".msg")
         if os.path.isfile(path):
             break
     else:
-        raise ImportError("costmap_2d_py.msg is not built and msg/VoxelGrid.msg was not found")
+        raise ImportError("costmap_2d_py.msg is not built and msg/%s.msg was not found" % name)
     context = genmsg.MsgContext.create_default()
     search_path = {"costmap_2d_py": [os.path.dirname(path)]}
     for package in ("std_msgs", "geometry_msgs"):
@@ -270,10 +279,11 @@ def _generate_voxel_grid_class():
             if os.path.isdir(base):
                 search_path[package] = [base]
                 break
-    spec = genmsg.msg_loader.load_msg_by_type(context, "costmap_2d_py/VoxelGrid", search_path)
+    type_name = "costmap_2d_py/" + name
+    spec = genmsg.msg_loader.load_msg_by_type(context, type_name, search_path)
     genmsg.msg_loader.load_depends(context, spec, search_path)
     full_text = genmsg.compute_full_text(context, spec)
-    return genpy.dynamic.generate_dynamic("costmap_2d_py/VoxelGrid", full_text)["costmap_2d_py/VoxelGrid"]
+    return genpy.dynamic.generate_dynamic(type_name, full_text)[type_name]
 
 
 def _share_dirs(package):
@@ -371,6 +381,120 @@ def point_cloud_message(light):
     return msg
 
 
+# --------------------------------------------------------------------------
+# Exact costs (costmap_2d_py/Costmap, costmap_2d_py/CostmapUpdate)
+
+
+def _with_packed_costs(base):
+    """A subclass of the generated message class `base` (whose last field is
+    uint8[] data) that writes a numpy `data` with one buffer write: genpy
+    would want bytes, i.e. one more copy of the grid."""
+
+    class PackedCosts(base):
+        __slots__ = ()
+
+        def serialize(self, buff):
+            data = self.data
+            if isinstance(data, (bytes, bytearray)):
+                return base.serialize(self, buff)
+            head = io.BytesIO()
+            self.data = b""
+            try:
+                base.serialize(self, head)
+            finally:
+                self.data = data
+            # everything but the empty data's uint32 length, then the costs
+            buff.write(head.getbuffer()[:-4])
+            flat = np.ascontiguousarray(data, dtype=np.uint8).reshape(-1)
+            buff.write(struct.pack("<I", flat.size))
+            buff.write(memoryview(flat))
+
+        def serialize_numpy(self, buff, numpy):
+            self.serialize(buff)
+
+    PackedCosts.__name__ = "Packed" + base.__name__
+    return PackedCosts
+
+
+_packed_classes = {}
+
+
+def packed_costs_class(type_name):
+    """costmap_2d_py/Costmap or costmap_2d_py/CostmapUpdate, with numpy data
+    written in one block."""
+    cls = _packed_classes.get(type_name)
+    if cls is None:
+        cls = _packed_classes[type_name] = _with_packed_costs(package_message_class(type_name.split("/")[1]))
+    return cls
+
+
+def _uint8_flat(data, size, what):
+    flat = np.ascontiguousarray(data, dtype=np.uint8).reshape(-1)
+    if flat.size != size:
+        raise ValueError("%s: %d costs for %d cells" % (what, flat.size, size))
+    return flat
+
+
+def costmap_raw_message(light):
+    """A publisher light Costmap (publisher.make_costmap_raw) -> costmap_2d_py/Costmap."""
+    meta = light.metadata
+    msg = packed_costs_class("costmap_2d_py/Costmap")()
+    msg.header = _header_from(light)
+    msg.metadata.map_load_time = to_time(meta.map_load_time)
+    msg.metadata.update_time = to_time(meta.update_time)
+    msg.metadata.layer = meta.layer
+    msg.metadata.resolution = meta.resolution
+    msg.metadata.size_x, msg.metadata.size_y = int(meta.size_x), int(meta.size_y)
+    position, orientation = meta.origin.position, meta.origin.orientation
+    msg.metadata.origin.position.x = position.x
+    msg.metadata.origin.position.y = position.y
+    msg.metadata.origin.position.z = position.z
+    msg.metadata.origin.orientation.x = orientation.x
+    msg.metadata.origin.orientation.y = orientation.y
+    msg.metadata.origin.orientation.z = orientation.z
+    msg.metadata.origin.orientation.w = orientation.w
+    msg.data = _uint8_flat(light.data, msg.metadata.size_x * msg.metadata.size_y, "Costmap.data")
+    return msg
+
+
+def costmap_update_message(light):
+    """A publisher light CostmapUpdate (publisher.make_costmap_update) -> costmap_2d_py/CostmapUpdate."""
+    msg = packed_costs_class("costmap_2d_py/CostmapUpdate")()
+    msg.header = _header_from(light)
+    msg.x, msg.y = int(light.x), int(light.y)
+    msg.size_x, msg.size_y = int(light.size_x), int(light.size_y)
+    msg.data = _uint8_flat(light.data, msg.size_x * msg.size_y, "CostmapUpdate.data")
+    return msg
+
+
+def costmap_raw_to_array(msg):
+    """costmap_2d_py/Costmap -> (size_y, size_x) uint8, a view of its data."""
+    meta = msg.metadata
+    return _uint8_view(msg.data, meta.size_x, meta.size_y, "Costmap.data")
+
+
+def costmap_update_to_array(msg):
+    """costmap_2d_py/CostmapUpdate -> (x, y, (size_y, size_x) uint8 window, a view of its data)."""
+    return int(msg.x), int(msg.y), _uint8_view(msg.data, msg.size_x, msg.size_y, "CostmapUpdate.data")
+
+
+def _uint8_view(data, size_x, size_y, what):
+    if isinstance(data, (bytes, bytearray, memoryview)):
+        flat = np.frombuffer(data, dtype=np.uint8)
+    else:
+        flat = np.asarray(data, dtype=np.uint8).reshape(-1)
+    if flat.size != int(size_x) * int(size_y):
+        raise ValueError("%s: %d costs for a %d x %d grid" % (what, flat.size, size_x, size_y))
+    return flat.reshape(int(size_y), int(size_x))
+
+
+def bool_message(light):
+    """{data: bool} -> std_msgs/Bool."""
+    from std_msgs.msg import Bool
+
+    return Bool(data=bool(light.data))
+
+
 def transform_from_msg(ts):
     """geometry_msgs/TransformStamped -> host.Transform (quaternion kept)."""
     t, q = ts.transform.translation, ts.transform.rotation
@@ -388,6 +512,9 @@ _TO_MESSAGE = {
     "map_msgs/OccupancyGridUpdate": update_to_message,
     "costmap_2d_py/VoxelGrid": voxel_grid_message,
     "sensor_msgs/PointCloud": point_cloud_message,
+    "costmap_2d_py/Costmap": costmap_raw_message,
+    "costmap_2d_py/CostmapUpdate": costmap_update_message,
+    "std_msgs/Bool": bool_message,
 }
 
 

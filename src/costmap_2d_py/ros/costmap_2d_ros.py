@@ -20,7 +20,9 @@ in its order:
     (searchParam of footprint_topic / published_footprint_topic), then the
     footprint from the parameters (unpadded; the padding arrives with the
     first reconfigure);
- 6. the Costmap2DPublisher on "costmap" / "costmap_updates";
+ 6. the Costmap2DPublisher on "costmap" / "costmap_updates" (and the exact
+    costs on "costmap_raw" / "costmap_raw_updates"), and the costmap's
+    services (services.py);
  7. the costmap's own dynamic_reconfigure (Costmap2D.cfg), whose first call
     sets transform_tolerance and the frequencies, resizes the grid when no
     layer locked its size, pads and re-derives the footprint, and starts the
@@ -233,9 +235,11 @@ class Costmap2DROS:
 
         self.publisher = Costmap2DPublisher(private, self.layered_costmap.get_costmap(), self.global_frame,
                                             "costmap", always_send_full_costmap)
-        add_callback = getattr(self.publisher.costmap_pub, "add_subscriber_callback", None)
-        if add_callback is not None:
-            add_callback(self.publisher.on_new_subscription)
+        for publication, on_subscribe in ((self.publisher.costmap_pub, self.publisher.on_new_subscription),
+                                          (self.publisher.costmap_raw_pub, self.publisher.on_new_raw_subscription)):
+            add_callback = getattr(publication, "add_subscriber_callback", None)
+            if add_callback is not None:
+                add_callback(on_subscribe)
 
         from .services import CostmapServices
 
@@ -465,8 +469,10 @@ class Costmap2DROS:
             return False
         x, y, yaw, _ = pose
         self.layered_costmap.update_map(x, y, yaw)
+        now = self.host.now()
+        self.publisher.note_update(now)
         points = footprint_mod.transform_footprint_polygon(x, y, yaw, self.padded_footprint)
-        self.footprint_pub.publish(_polygon_stamped(self.global_frame, self.host.now(), points))
+        self.footprint_pub.publish(_polygon_stamped(self.global_frame, now, points))
         self.initialized = True
         return True
 
@@ -606,7 +612,8 @@ class Costmap2DROS:
         for plugin in self.layered_costmap.get_plugins():
             plugin.deactivate()
         for handle in (self.footprint_sub, self.footprint_pub, self.publisher.costmap_pub,
-                       self.publisher.costmap_update_pub):
+                       self.publisher.costmap_update_pub, self.publisher.costmap_raw_pub,
+                       self.publisher.costmap_raw_update_pub):
             try:
                 handle.unregister()
             except Exception:  # already gone with the node: nothing left to release

@@ -16,6 +16,21 @@ The reference's Costmap2DPublisher, written against the host interface:
   `on_new_subscription`, which the ROS host calls from its subscriber
   callback. The topic is not latched (as in the reference).
 
+The exact costs, Nav2's costmap_raw, go the same way on `<topic>_raw`
+(costmap_2d_py/Costmap, uint8 0..255) and `<topic>_raw_updates`
+(costmap_2d_py/CostmapUpdate): the same decision (full grid or window),
+taken at the same publish_costmap call over the same window, so a raw
+update is sent exactly when and where an OccupancyGrid update would be.
+As in Nav2 each raw topic is built only while it has subscribers (a
+publish cycle with no subscriber to any of the grid topics does no work at
+all), and metadata.layer is "master". metadata.map_load_time is when the
+grid took its current size, resolution and origin (first seen by the
+publisher), metadata.update_time the stamp of the last update cycle
+(`note_update`). A new subscriber of `<topic>_raw` gets the current full
+grid at once, as from a latched topic but never a stale one
+(`on_new_raw_subscription`); that does not count as a full grid sent on
+`<topic>` (the OccupancyGrid's subscribers still get theirs).
+
 Messages are built here as light objects with the messages' attribute
 layout (types.SimpleNamespace: header.stamp in float seconds, info.origin.
 position.x, data as a flat int8 numpy array). The host's publications get
@@ -34,6 +49,10 @@ from ..kernels.translate import translate_rows
 
 OCCUPANCY_GRID = "nav_msgs/OccupancyGrid"
 OCCUPANCY_GRID_UPDATE = "map_msgs/OccupancyGridUpdate"
+COSTMAP = "costmap_2d_py/Costmap"
+COSTMAP_UPDATE = "costmap_2d_py/CostmapUpdate"
+# Nav2's name of the combined grid in costmap_raw's metadata.layer
+MASTER_LAYER = "master"
 
 
 def _cost_translation_table():
@@ -85,6 +104,23 @@ def make_occupancy_grid_update(frame_id, stamp, x, y, width, height, data):
     return SimpleNamespace(header=make_header(frame_id, stamp), x=x, y=y, width=width, height=height, data=data)
 
 
+def make_costmap_raw(frame_id, stamp, layer, map_load_time, update_time, resolution, size_x, size_y,
+                     origin_x, origin_y, data):
+    """costmap_2d_py/Costmap-like (nav2_msgs/Costmap): times in seconds,
+    resolution the float32 value, origin the corner of cell (0, 0), data
+    flat uint8 (size_x * size_y,), row-major."""
+    origin = SimpleNamespace(position=SimpleNamespace(x=origin_x, y=origin_y, z=0.0),
+                             orientation=SimpleNamespace(x=0.0, y=0.0, z=0.0, w=1.0))
+    metadata = SimpleNamespace(map_load_time=map_load_time, update_time=update_time, layer=layer,
+                               resolution=resolution, size_x=size_x, size_y=size_y, origin=origin)
+    return SimpleNamespace(header=make_header(frame_id, stamp), metadata=metadata, data=data)
+
+
+def make_costmap_update(frame_id, stamp, x, y, size_x, size_y, data):
+    """costmap_2d_py/CostmapUpdate-like; data flat uint8 (size_x * size_y,), row-major."""
+    return SimpleNamespace(header=make_header(frame_id, stamp), x=x, y=y, size_x=size_x, size_y=size_y, data=data)
+
+
 def _identity(type_name, message):
     return message
 
@@ -105,6 +141,12 @@ class Costmap2DPublisher:
         self.costmap_pub = host.advertise(topic_name, OCCUPANCY_GRID, latch=False, queue_size=1)
         self.costmap_update_pub = host.advertise(topic_name + "_updates", OCCUPANCY_GRID_UPDATE, latch=False,
                                                  queue_size=1)
+        self.costmap_raw_pub = host.advertise(topic_name + "_raw", COSTMAP, latch=False, queue_size=1)
+        self.costmap_raw_update_pub = host.advertise(topic_name + "_raw_updates", COSTMAP_UPDATE, latch=False,
+                                                     queue_size=1)
+        self.map_load_time = 0.0
+        self.update_time = 0.0
+        self._load_geometry = None
         # the last full grid prepared: what publish_costmap compares against
         self.grid = None
         self._grid_resolution = np.float32(0.0)
@@ -139,6 +181,19 @@ class Costmap2DPublisher:
         get_mutex = getattr(self.costmap, "get_mutex", None)
         return get_mutex() if get_mutex is not None else threading.RLock()
 
+    def note_update(self, stamp):
+        """An update cycle computed the costs at `stamp` (seconds): the raw
+        grids' metadata.update_time."""
+        self.update_time = stamp
+
+    def _update_grid_params(self):
+        """Remember the geometry the next publish_costmap compares against."""
+        costmap = self.costmap
+        self.saved_origin_x = float(costmap.origin_x)
+        self.saved_origin_y = float(costmap.origin_y)
+        self._grid_resolution = np.float32(costmap.resolution)
+        self._grid_width, self._grid_height = int(costmap.size_x), int(costmap.size_y)
+
     def prepare_grid(self):
         """Build the full grid from the costmap now and remember its geometry;
         returns the light OccupancyGrid."""
@@ -148,17 +203,31 @@ class Costmap2DPublisher:
             resolution = float(costmap.resolution)
             width, height = int(costmap.size_x), int(costmap.size_y)
             wx, wy = costmap.map_to_world(0, 0)
-            resolution32 = np.float32(resolution)
             # origin = centre of cell (0, 0) less half a cell, in double as the reference
-            grid = make_occupancy_grid(self.global_frame, self.host.now(), float(resolution32), width, height,
-                                       wx - resolution / 2, wy - resolution / 2,
+            grid = make_occupancy_grid(self.global_frame, self.host.now(), float(np.float32(resolution)), width,
+                                       height, wx - resolution / 2, wy - resolution / 2,
                                        translate_costs(costmap.costmap).reshape(-1))
-            self.saved_origin_x = float(costmap.origin_x)
-            self.saved_origin_y = float(costmap.origin_y)
+            self._update_grid_params()
             self.grid = grid
-            self._grid_resolution = resolution32
-            self._grid_width, self._grid_height = width, height
         return grid
+
+    def prepare_costmap(self):
+        """The full grid's exact costs now (Nav2's prepareCostmap): the light
+        Costmap, its data a copy of the grid. Leaves the geometry that
+        publish_costmap compares against alone."""
+        costmap = self.costmap
+        with self._mutex(), self._lock:
+            resolution = float(costmap.resolution)
+            size_x, size_y = int(costmap.size_x), int(costmap.size_y)
+            geometry = (size_x, size_y, resolution, float(costmap.origin_x), float(costmap.origin_y))
+            now = self.host.now()
+            if geometry != self._load_geometry:
+                self._load_geometry = geometry
+                self.map_load_time = now
+            wx, wy = costmap.map_to_world(0, 0)
+            return make_costmap_raw(self.global_frame, now, MASTER_LAYER, self.map_load_time, self.update_time,
+                                    float(np.float32(resolution)), size_x, size_y,
+                                    wx - resolution / 2, wy - resolution / 2, costmap.costmap.reshape(-1).copy())
 
     def _full_grid_needed(self):
         costmap = self.costmap
@@ -169,38 +238,58 @@ class Costmap2DPublisher:
                 or self.saved_origin_x != costmap.origin_x
                 or self.saved_origin_y != costmap.origin_y)
 
-    def _prepare_update(self):
+    def _window_cells(self):
+        # clip to the grid: the C++ would read past it, here it cannot
         costmap = self.costmap
+        xn = min(self.xn, costmap.size_x)
+        yn = min(self.yn, costmap.size_y)
+        x0, y0 = self.x0, self.y0
+        width, height = max(0, xn - x0), max(0, yn - y0)
+        return x0, y0, width, height, costmap.costmap[y0:y0 + height, x0:x0 + width]
+
+    def _prepare_update(self):
         with self._mutex():
-            # clip to the grid: the C++ would read past it, here it cannot
-            xn = min(self.xn, costmap.size_x)
-            yn = min(self.yn, costmap.size_y)
-            x0, y0 = self.x0, self.y0
-            width, height = max(0, xn - x0), max(0, yn - y0)
-            window = costmap.costmap[y0:y0 + height, x0:x0 + width]
+            x0, y0, width, height, window = self._window_cells()
             data = translate_costs(window).reshape(-1)
         return make_occupancy_grid_update(self.global_frame, self.host.now(), x0, y0, width, height, data)
+
+    def _prepare_costmap_update(self):
+        with self._mutex():
+            x0, y0, width, height, window = self._window_cells()
+            data = np.ascontiguousarray(window).reshape(-1).copy()
+        return make_costmap_update(self.global_frame, self.host.now(), x0, y0, width, height, data)
 
     # -- publishing ------------------------------------------------------------------
     def publish_costmap(self):
         """Publish the full grid or the changed window (see the module text).
         Returns "full", "update" or None, for the caller's bookkeeping."""
-        if self.costmap_pub.get_num_connections() == 0:
+        grid_wanted = self.costmap_pub.get_num_connections() > 0
+        raw_wanted = self.costmap_raw_pub.get_num_connections() > 0
+        raw_update_wanted = self.costmap_raw_update_pub.get_num_connections() > 0
+        if not (grid_wanted or raw_wanted or raw_update_wanted):
             # nobody listens: no work, and the window keeps growing
             return None
-        outgoing = None
+        sent, outgoing = None, []
         with self._mutex(), self._lock:
             if self._full_grid_needed():
-                outgoing = ("full", self.costmap_pub, OCCUPANCY_GRID, self.prepare_grid())
+                sent = "full"
+                self._update_grid_params()
+                if grid_wanted:
+                    outgoing.append((self.costmap_pub, OCCUPANCY_GRID, self.prepare_grid()))
+                if raw_wanted:
+                    outgoing.append((self.costmap_raw_pub, COSTMAP, self.prepare_costmap()))
             elif self.x0 < self.xn:
-                outgoing = ("update", self.costmap_update_pub, OCCUPANCY_GRID_UPDATE, self._prepare_update())
+                sent = "update"
+                # costmap_2d sends OccupancyGrid updates only while the full topic has subscribers
+                if grid_wanted:
+                    outgoing.append((self.costmap_update_pub, OCCUPANCY_GRID_UPDATE, self._prepare_update()))
+                if raw_update_wanted:
+                    outgoing.append((self.costmap_raw_update_pub, COSTMAP_UPDATE, self._prepare_costmap_update()))
             self._reset_window()
-        if outgoing is None:
-            return None
         # sent with no lock held, as the reference publishes after releasing the costmap
-        sent, publication, type_name, message = outgoing
-        publication.publish(self.convert(type_name, message))
-        return sent
+        for publication, type_name, message in outgoing:
+            publication.publish(self.convert(type_name, message))
+        return sent if outgoing else None
 
     def on_new_subscription(self, peer_publish=None):
         """A subscriber joined `<topic_name>`: give it the full grid.
@@ -218,6 +307,18 @@ class Costmap2DPublisher:
             if self.costmap.size_x == 0 or self.costmap.size_y == 0 or not self.costmap.resolution > 0.0:
                 return None
             message = self.convert(OCCUPANCY_GRID, self.prepare_grid())
+        if peer_publish is not None:
+            peer_publish(message)
+        return message
+
+    def on_new_raw_subscription(self, peer_publish=None):
+        """A subscriber joined `<topic_name>_raw`: give it the current full
+        grid of exact costs (see on_new_subscription; None before the
+        costmap has a size)."""
+        with self._mutex():
+            if self.costmap.size_x == 0 or self.costmap.size_y == 0 or not self.costmap.resolution > 0.0:
+                return None
+            message = self.convert(COSTMAP, self.prepare_costmap())
         if peer_publish is not None:
             peer_publish(message)
         return message
