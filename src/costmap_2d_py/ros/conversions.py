@@ -110,6 +110,14 @@ def occupancy_grid_to_array(msg):
     return maps.grid_data_to_array(msg.data, msg.info.width, msg.info.height)
 
 
+def _copy_pose(target, source):
+    """A light pose's position and orientation into a geometry_msgs/Pose."""
+    for part in ("position", "orientation"):
+        into, values = getattr(target, part), getattr(source, part)
+        for axis in ("x", "y", "z", "w") if part == "orientation" else ("x", "y", "z"):
+            setattr(into, axis, getattr(values, axis))
+
+
 def grid_to_message(grid):
     """A publisher light OccupancyGrid (publisher.make_occupancy_grid) -> numpy_msg(OccupancyGrid)."""
     info = grid.info
@@ -119,14 +127,7 @@ def grid_to_message(grid):
     msg.info.resolution = info.resolution
     msg.info.width = int(info.width)
     msg.info.height = int(info.height)
-    position, orientation = info.origin.position, info.origin.orientation
-    msg.info.origin.position.x = position.x
-    msg.info.origin.position.y = position.y
-    msg.info.origin.position.z = position.z
-    msg.info.origin.orientation.x = orientation.x
-    msg.info.origin.orientation.y = orientation.y
-    msg.info.origin.orientation.z = orientation.z
-    msg.info.origin.orientation.w = orientation.w
+    _copy_pose(msg.info.origin, info.origin)
     msg.data = _int8_flat(grid.data, msg.info.width * msg.info.height, "OccupancyGrid.data")
     return msg
 
@@ -445,14 +446,7 @@ def costmap_raw_message(light):
     msg.metadata.layer = meta.layer
     msg.metadata.resolution = meta.resolution
     msg.metadata.size_x, msg.metadata.size_y = int(meta.size_x), int(meta.size_y)
-    position, orientation = meta.origin.position, meta.origin.orientation
-    msg.metadata.origin.position.x = position.x
-    msg.metadata.origin.position.y = position.y
-    msg.metadata.origin.position.z = position.z
-    msg.metadata.origin.orientation.x = orientation.x
-    msg.metadata.origin.orientation.y = orientation.y
-    msg.metadata.origin.orientation.z = orientation.z
-    msg.metadata.origin.orientation.w = orientation.w
+    _copy_pose(msg.metadata.origin, meta.origin)
     msg.data = _uint8_flat(light.data, msg.metadata.size_x * msg.metadata.size_y, "Costmap.data")
     return msg
 
