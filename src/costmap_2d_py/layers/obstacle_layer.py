@@ -330,6 +330,10 @@ class ObstacleLayer(CostmapLayer):
     def _source_name(self, buffer):
         return self._source_of_buffer.get(id(buffer), buffer.topic_name)
 
+    def get_observation_sources(self):
+        """[(source name, its ObservationBuffer)] in observation_sources order."""
+        return [(self._source_name(buffer), buffer) for buffer in self.observation_buffers]
+
     def _buffer(self, buffer, points, header):
         with buffer:
             buffer.buffer_cloud(points, header.frame_id, header.stamp)

@@ -192,6 +192,7 @@ class Costmap2DROS:
         self.last_publish_ns = 0
         self.map_update_frequency = 0.0
         self.pose_available = True  # until an update cycle finds none
+        self.update_cycles = 0  # update cycles run (for the diagnostics' rate)
         self.stop_updates = False
         self.initialized = True
         self.stopped = False
@@ -241,9 +242,11 @@ class Costmap2DROS:
             if add_callback is not None:
                 add_callback(on_subscribe)
 
+        from .health import IsCurrentPublisher
         from .services import CostmapServices
 
         self.services = CostmapServices(self)
+        self.is_current_publisher = IsCurrentPublisher(self)
 
         self.stop_updates = False
         self.initialized = True
@@ -466,6 +469,7 @@ class Costmap2DROS:
         pose = self.get_robot_pose()
         self.pose_available = pose is not None
         if pose is None:
+            self.is_current_publisher.check()
             return False
         x, y, yaw, _ = pose
         self.layered_costmap.update_map(x, y, yaw)
@@ -474,6 +478,8 @@ class Costmap2DROS:
         points = footprint_mod.transform_footprint_polygon(x, y, yaw, self.padded_footprint)
         self.footprint_pub.publish(_polygon_stamped(self.global_frame, now, points))
         self.initialized = True
+        self.update_cycles += 1
+        self.is_current_publisher.check()
         return True
 
     def publish_step(self):
@@ -606,6 +612,7 @@ class Costmap2DROS:
         with self._configuration_lock:
             self._stop_update_loop()
         self.services.shutdown()
+        self.is_current_publisher.unregister()
         for server in [self._reconfigure_server] + self._layer_servers:
             if server is not None:
                 server.shutdown()

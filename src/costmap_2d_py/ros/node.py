@@ -5,7 +5,9 @@
 As costmap_2d_node, the node is named costmap_node and runs one costmap
 named "costmap": parameters under ~costmap/ (/costmap_node/costmap/...),
 topics ~costmap/costmap, ~costmap/costmap_updates, ~costmap/footprint,
-the costmap's services (ros/services.py) and the node's ~clear_costmaps.
+~costmap/costmap_raw(_updates), ~costmap/is_current, the costmap's
+services (ros/services.py), the node's ~clear_costmaps and /diagnostics
+(ros/health.py).
 Several costmaps can share the process, and its one tf2 buffer:
 `--costmaps global_costmap,local_costmap` (or the private parameter
 ~costmaps, a list or a comma-separated string) makes one Costmap2DROS per
@@ -98,10 +100,13 @@ def main(argv=None):
             costmap.shutdown()
         return 1
 
+    from .health import CostmapDiagnostics
     from .services import NodeServices
 
     node_services = NodeServices(host, costmaps)
+    diagnostics = CostmapDiagnostics(costmaps)
     rospy.spin()
+    diagnostics.shutdown()
     node_services.shutdown()
     for costmap in costmaps:
         costmap.shutdown()
