@@ -36,7 +36,7 @@ APT_PACKAGES := \
 	ros-message-generation ros-message-runtime python3-genpy \
 	python3-rospy python3-rosmaster python3-roslaunch rosout \
 	python3-rostest librostest-dev \
-	python3-rosnode python3-rostopic python3-rosparam python3-rosmsg \
+	python3-rosnode python3-rostopic python3-rosparam python3-rosmsg python3-rosservice \
 	python3-rospkg rospack-tools rosbash python3-rosbag \
 	python3-tf2 python3-tf2-ros tf2-tools \
 	python3-std-msgs ros-std-msgs python3-std-srvs ros-std-srvs \

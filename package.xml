@@ -48,6 +48,7 @@
   <exec_depend>python3-matplotlib</exec_depend>
 
   <test_depend>rostest</test_depend>
+  <test_depend>rosservice</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

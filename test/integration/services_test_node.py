@@ -11,6 +11,8 @@ OccupancyGrid mirror must be their translation.
 """
 
 import math
+import os
+import subprocess
 import threading
 import time
 import unittest
@@ -30,6 +32,7 @@ from map_msgs.msg import OccupancyGridUpdate
 from sensor_msgs.msg import PointCloud2
 
 PKG = "costmap_2d_py"
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.realpath(__file__))))
 NODE = "/costmap_node"
 NS = NODE + "/costmap"
 WIDTH, HEIGHT, RES = 20, 16, 0.1
@@ -224,7 +227,9 @@ class ServicesTest(unittest.TestCase):
 
     def test_2_clear_around_robot(self):
         self.mark_block()
-        self.assertTrue(self.clear_around(reset_distance=0.8, plugins=[]).success)
+        # doc/topics.md's command
+        command = ["rosservice", "call", "/costmap_node/costmap/clear_around_robot", "{reset_distance: 0.8, plugins: []}"]
+        self.assertEqual(self.run_command(command).strip(), "success: True")
         x0, y0, x1, y1 = nav2_window(0.8)
         self.assertEqual((x0, y0, x1, y1), (7, 4, 15, 12))
         cleared = np.zeros((HEIGHT, WIDTH), dtype=bool)
@@ -267,6 +272,32 @@ class ServicesTest(unittest.TestCase):
             self.assertTrue(response.success)
             self.assertEqual(list(response.costs), [float(expected)], (x, y, yaw))
 
+    def test_4b_the_documented_example(self):
+        # examples/costmap_services.py (doc/python_api.md) against the mirrored costs
+        self.mark_block()
+        costs = self.mirror.costs()
+        out = self.run_command(["/usr/bin/python3", "examples/costmap_services.py"]).splitlines()
+        self.assertEqual(out[0], "cost at (0.45, 0.35): %d (success True)" % costs[3, 4])
+        yaw = 0.5
+        c, s = math.cos(yaw), math.sin(yaw)
+        corners = [(int((0.45 + c * px - s * py) // RES), int((0.35 + s * px + c * py) // RES)) for px, py in FOOTPRINT]
+        if all(0 <= x < WIDTH and 0 <= y < HEIGHT for x, y in corners):
+            outline = [cell for i in range(4) for cell in bresenham(*corners[i], *corners[(i + 1) % 4])]
+            expected = max(int(costs[cy, cx]) for cx, cy in outline)
+        else:
+            expected = 254
+        self.assertEqual(out[1], "footprint cost at (0.45, 0.35, 0.5): %d" % expected)
+        self.assertEqual(out[2], "clear_around_robot 1.0: success True")
+        x0, y0, x1, y1 = nav2_window(1.0)
+        cleared = np.zeros((HEIGHT, WIDTH), dtype=bool)
+        cleared[y0:y1, x0:x1] = True
+        self.wait_for_costs(combine(marks() & ~cleared), "after the example's clear_around_robot 1.0")
+
+    def run_command(self, command):
+        result = subprocess.run(command, cwd=REPO, capture_output=True, text=True, timeout=120)
+        self.assertEqual(result.returncode, 0, "%s: %s %s" % (command, result.stdout, result.stderr))
+        return result.stdout
+
     def test_5_clear_entirely(self):
         self.mark_block()
         self.assertTrue(self.clear_entirely(plugins=["obstacle_layer"]).success)
@@ -277,7 +308,7 @@ class ServicesTest(unittest.TestCase):
 
     def test_6_node_clear_costmaps(self):
         self.mark_block()
-        self.clear_costmaps()
+        self.run_command(["rosservice", "call", "/costmap_node/clear_costmaps"])  # doc/topics.md's command
         self.wait_for_costs(static_costs(), "after ~clear_costmaps")
 
     def test_7_occupancy_grid_is_the_translation_of_the_raw_costs(self):
