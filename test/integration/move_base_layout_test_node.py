@@ -2,6 +2,8 @@
 """rostest node for move_base_layout.test: the live graph of launch/move_base.launch against move_base's names."""
 
 import os
+import signal
+import subprocess
 import time
 import unittest
 
@@ -133,6 +135,28 @@ class MoveBaseLayoutTest(unittest.TestCase):
                 self.assertEqual(self.graph["published"].get(display["Update Topic"]), types[1], display["Name"])
             checked += 1
         self.assertEqual(checked, 4)
+
+
+    def test_the_rosrun_form_gives_the_same_names(self):
+        # doc/topics.md: rosrun costmap_2d_py node __name:=move_base --costmaps global_costmap,local_costmap,
+        # run here in the namespace /second with a copy of the parameters
+        rospy.set_param("/second/move_base", rospy.get_param(NODE))
+        env = dict(os.environ, ROS_NAMESPACE="/second")
+        process = subprocess.Popen(["rosrun", "costmap_2d_py", "node", "__name:=move_base", "--costmaps",
+                                    "global_costmap,local_costmap"], env=env, stdout=subprocess.DEVNULL,
+                                   stderr=subprocess.DEVNULL, start_new_session=True)
+        try:
+            rospy.wait_for_service("/second/move_base/clear_costmaps", DEADLINE_S)
+            rospy.wait_for_service("/second/move_base/local_costmap/get_cost", DEADLINE_S)
+            publishers, _, _ = self.master.getSystemState()
+            published = {t for t, nodes in publishers if "/second/move_base" in nodes}
+            for topic in move_base_publications():
+                if topic.endswith("_updates") or "parameter_" in topic or topic.endswith("voxel_grid"):
+                    continue  # advertised later or by the layers' servers: the launch test covers them
+                self.assertIn("/second" + topic, published)
+        finally:
+            os.killpg(process.pid, signal.SIGINT)
+            process.wait(60)
 
 
 if __name__ == "__main__":
