@@ -3,7 +3,7 @@
 time map_load_time
 # When these costs were computed (the update cycle's time).
 time update_time
-# The costmap or layer these costs come from (e.g. "global_costmap").
+# The layer these costs come from: "master" for the combined grid (Nav2's name).
 string layer
 # Size of one cell, metres.
 float32 resolution
