@@ -22,7 +22,6 @@
   <depend>sensor_msgs</depend>
   <depend>nav_msgs</depend>
   <depend>map_msgs</depend>
-  <depend>laser_geometry</depend>
   <depend>dynamic_reconfigure</depend>
   <depend>diagnostic_msgs</depend>
   <exec_depend>diagnostic_updater</exec_depend>
