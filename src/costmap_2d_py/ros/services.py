@@ -92,9 +92,8 @@ def footprint_cost(costmap, footprint_world):
 class _Handlers:
     """Logging of refused requests, shared by the costmap and node services."""
 
-    def __init__(self, host, owner):
+    def __init__(self, host):
         self.host = host
-        self.owner = owner
 
     def _refuse(self, service, problem):
         self.host.error_throttle(_LOG_PERIOD_S, "%s: %s; request refused, nothing changed"
@@ -107,20 +106,16 @@ class CostmapServices(_Handlers):
     """The four services of one Costmap2DROS (see the module text)."""
 
     def __init__(self, costmap_ros):
-        super().__init__(costmap_ros.host, costmap_ros)
+        super().__init__(costmap_ros.host)
         self.costmap_ros = costmap_ros
-        host = self.host
         self.handles = []
-        advertise = getattr(host, "advertise_service", None)
-        if advertise is None:
-            return
         for name, type_name, handler in (
                 ("clear_entirely", CLEAR_ENTIRELY, self.clear_entirely),
                 ("clear_around_robot", CLEAR_AROUND_ROBOT, self.clear_around_robot),
                 ("clear_except_region", CLEAR_EXCEPT_REGION, self.clear_except_region),
                 ("get_cost", GET_COSTS, self.get_cost)):
             try:
-                self.handles.append(advertise(name, type_name, handler))
+                self.handles.append(self.host.advertise_service(name, type_name, handler))
             except NotImplementedError:  # a host without services (a bare Host subclass)
                 return
 
@@ -251,7 +246,7 @@ class NodeServices(_Handlers):
     under its master grid's mutex (LayeredCostmap.reset_layers)."""
 
     def __init__(self, host, costmaps):
-        super().__init__(host, None)
+        super().__init__(host)
         self.costmaps = list(costmaps)
         self.handle = host.advertise_service("clear_costmaps", EMPTY, self.clear_costmaps)
 
