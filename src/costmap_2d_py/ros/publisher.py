@@ -24,8 +24,8 @@ update is sent exactly when and where an OccupancyGrid update would be.
 As in Nav2 each raw topic is built only while it has subscribers (a
 publish cycle with no subscriber to any of the grid topics does no work at
 all), and metadata.layer is "master". metadata.map_load_time is when the
-grid took its current size, resolution and origin (first seen by the
-publisher), metadata.update_time the stamp of the last update cycle
+publisher first built a raw grid of the current size, resolution and
+origin (Nav2 leaves it and update_time zero), metadata.update_time the stamp of the last update cycle
 (`note_update`). A new subscriber of `<topic>_raw` gets the current full
 grid at once, as from a latched topic but never a stale one
 (`on_new_raw_subscription`); that does not count as a full grid sent on
