@@ -303,10 +303,13 @@ class Costmap2DPublisher:
         node starts) there is no grid to give: nothing is sent, None is
         returned, and the first publish_costmap sends the full grid.
         """
+        return self._send_full(peer_publish, OCCUPANCY_GRID, self.prepare_grid)
+
+    def _send_full(self, peer_publish, type_name, prepare):
         with self._mutex():
             if self.costmap.size_x == 0 or self.costmap.size_y == 0 or not self.costmap.resolution > 0.0:
                 return None
-            message = self.convert(OCCUPANCY_GRID, self.prepare_grid())
+            message = self.convert(type_name, prepare())
         if peer_publish is not None:
             peer_publish(message)
         return message
@@ -315,10 +318,4 @@ class Costmap2DPublisher:
         """A subscriber joined `<topic_name>_raw`: give it the current full
         grid of exact costs (see on_new_subscription; None before the
         costmap has a size)."""
-        with self._mutex():
-            if self.costmap.size_x == 0 or self.costmap.size_y == 0 or not self.costmap.resolution > 0.0:
-                return None
-            message = self.convert(COSTMAP, self.prepare_costmap())
-        if peer_publish is not None:
-            peer_publish(message)
-        return message
+        return self._send_full(peer_publish, COSTMAP, self.prepare_costmap)
