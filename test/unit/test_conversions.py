@@ -353,3 +353,11 @@ def test_raw_cost_messages_generated_from_the_msg_files_match_the_built_ones():
         built = subprocess.run(["rosmsg", "md5", "costmap_2d_py/" + name], capture_output=True, text=True)
         assert built.returncode == 0, built.stderr
         assert generated._md5sum == built.stdout.strip()
+
+
+def test_time_from_ns_is_exact():
+    assert conversions.time_from_ns(1000 * 10 ** 9 + 1) == genpy.Time(1000, 1)
+    assert conversions.time_from_ns(999999999) == genpy.Time(0, 999999999)
+    # no float on the way: a stamp beyond float64's nanosecond precision stays exact
+    t = conversions.time_from_ns(1766000000123456789)
+    assert (t.secs, t.nsecs) == (1766000000, 123456789) and t.to_nsec() == 1766000000123456789
