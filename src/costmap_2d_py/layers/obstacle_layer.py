@@ -296,6 +296,9 @@ class ObstacleLayer(CostmapLayer):
                 entry["sub"].unregister()
                 entry["sub"] = None
 
+    def is_clearable(self):
+        return True
+
     def reset(self):
         self.deactivate()
         self.reset_maps()
@@ -331,6 +334,10 @@ class ObstacleLayer(CostmapLayer):
 
     def _source_name(self, buffer):
         return self._source_of_buffer.get(id(buffer), buffer.topic_name)
+
+    def get_observation_sources(self):
+        """[(source name, its ObservationBuffer)] in observation_sources order."""
+        return [(self._source_name(buffer), buffer) for buffer in self.observation_buffers]
 
     def _buffer(self, buffer, points, header):
         with buffer:
