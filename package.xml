@@ -23,6 +23,8 @@
   <depend>nav_msgs</depend>
   <depend>map_msgs</depend>
   <depend>dynamic_reconfigure</depend>
+  <depend>diagnostic_msgs</depend>
+  <exec_depend>diagnostic_updater</exec_depend>
 
   <build_depend>message_generation</build_depend>
   <exec_depend>message_runtime</exec_depend>
@@ -45,6 +47,7 @@
   <exec_depend>python3-matplotlib</exec_depend>
 
   <test_depend>rostest</test_depend>
+  <test_depend>rosservice</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>
