@@ -8,6 +8,7 @@ import rosbag
 import roslib.message
 from rospy.numpy_msg import numpy_msg
 
+from ..host import yaw_to_quaternion
 from .conversions import occupancy_grid_to_array, occupancy_grid_update_to_array
 
 NS_PER_S = 10 ** 9
@@ -84,3 +85,39 @@ def last_grid(path, topic):
     if data is None:
         raise ValueError("no nav_msgs/OccupancyGrid on %s in %s" % (topic, path))
     return data, info
+
+
+def write_drive_bag(path, recording, t0_ns, scan_rate):
+    """A sim.fleet_bags.DriveRecording as a bag laid out like the conformance
+    cases: `/map` and `/tf_static` latched at t0_ns (their connection headers
+    say latching=1), odom -> base on `/tf`, the scans on `/scan`."""
+    from tf2_msgs.msg import TFMessage
+
+    from .rig_io import grid_message, ros_time, scan_message, transform_stamped
+
+    frames = recording.frames
+
+    def latched(topic, msg):
+        return {"topic": topic, "type": msg._type, "md5sum": msg._md5sum, "message_definition": msg._full_text,
+                "callerid": "/fleet_bags", "latching": "1"}
+
+    with rosbag.Bag(path, "w") as bag:
+        stamp = ros_time(t0_ns)
+        grid = grid_message(recording.grid, stamp)
+        bag.write("/map", grid, stamp, connection_header=latched("/map", grid))
+        static = TFMessage([transform_stamped(parent, child, t0_ns, xyz, q)
+                            for parent, child, xyz, q in recording.static])
+        bag.write("/tf_static", static, stamp, connection_header=latched("/tf_static", static))
+        scans = list(recording.scans)
+        next_scan = 0
+        for t_ns, x, y, yaw in recording.odom:
+            t_ns = int(t_ns)
+            quaternion = yaw_to_quaternion(yaw)
+            msg = TFMessage([transform_stamped(frames["odom_frame"], frames["base_frame"], t_ns, (x, y, 0.0),
+                                               quaternion)])
+            bag.write("/tf", msg, ros_time(t_ns))
+            while next_scan < len(scans) and scans[next_scan][0] <= t_ns:
+                scan_ns, ranges = scans[next_scan]
+                bag.write("/scan", scan_message(frames["laser_frame"], scan_ns, recording.laser, 1.0 / scan_rate,
+                                                ranges), ros_time(scan_ns))
+                next_scan += 1

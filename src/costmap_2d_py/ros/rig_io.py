@@ -62,6 +62,21 @@ def cloud_message(points, frame_id, t_ns):
     return msg
 
 
+def scan_message(frame, t_ns, laser, scan_time, ranges):
+    """numpy_msg(sensor_msgs/LaserScan) of `laser`'s geometry (a
+    sim.world.LaserModel) with `ranges` (float32), no intensities."""
+    scan = numpy_msg(LaserScan)()
+    scan.header.frame_id, scan.header.stamp = frame, ros_time(t_ns)
+    scan.angle_min, scan.angle_max = laser.angle_min, laser.angle_max
+    scan.angle_increment = laser.angle_increment
+    scan.time_increment = 0.0
+    scan.scan_time = scan_time
+    scan.range_min, scan.range_max = laser.range_min, laser.range_max
+    scan.ranges = np.asarray(ranges, dtype=np.float32)
+    scan.intensities = np.zeros(0, dtype=np.float32)
+    return scan
+
+
 def grid_message(grid, stamp):
     """map_io.MapGrid -> numpy_msg(nav_msgs/OccupancyGrid) stamped `stamp` (a
     rospy.Time), as map_server publishes it (map_load_time = the stamp)."""
@@ -154,16 +169,7 @@ class SimRobotNode(_RigNode):
 
     def publish_scan(self, frame, t_ns, laser, scan_time, ranges):
         """A LaserScan of `laser`'s geometry (a sim.world.LaserModel) with `ranges` (float32)."""
-        scan = numpy_msg(LaserScan)()
-        scan.header.frame_id, scan.header.stamp = frame, ros_time(t_ns)
-        scan.angle_min, scan.angle_max = laser.angle_min, laser.angle_max
-        scan.angle_increment = laser.angle_increment
-        scan.time_increment = 0.0
-        scan.scan_time = scan_time
-        scan.range_min, scan.range_max = laser.range_min, laser.range_max
-        scan.ranges = np.asarray(ranges, dtype=np.float32)
-        scan.intensities = np.zeros(0, dtype=np.float32)
-        self._scan_pub.publish(scan)
+        self._scan_pub.publish(scan_message(frame, t_ns, laser, scan_time, ranges))
 
     def publish_cloud(self, frame, t_ns, points):
         self._cloud_pub.publish(cloud_message(points, frame, t_ns))

@@ -12,6 +12,9 @@ each tick every bag message stamped at or before it is delivered, tf first.
 
     rosrun costmap_2d_py replay --params P.yaml --bag B.bag --out DIR
 
+Several bags (several --bag, or a glob), and --compare, run on a Dask
+cluster: tools/fleet.py.
+
 The schedule and the outputs are here; the host (tf2's buffer, the bus) is
 ros/replay_host.py and the bag reading ros/bag_io.py.
 """
@@ -84,7 +87,10 @@ class BagReplay:
     def _deliver(self, topic, msg, latched=False):
         self.host.deliver(topic, msg, latched)
 
-    def run(self, progress=False):
+    def run(self, progress=False, on_cycle=None):
+        """Replay the whole bag; returns the Costmap2DROS. on_cycle(tick_ns,
+        costmap_ros), when given, is called after every cycle (it must not
+        change the costmap)."""
         events = self.events
         if not events:
             raise ValueError("the bag holds no messages")
@@ -140,6 +146,8 @@ class BagReplay:
             self.costmap_ros.update_map()
             self.costmap_ros.publish_step()
             self.ticks_done += 1
+            if on_cycle is not None:
+                on_cycle(tick, self.costmap_ros)
             if bar is not None:
                 bar.update(1)
         if bar is not None:
@@ -174,15 +182,21 @@ def grid_info(costmap, frame, stamp_ns):
 
 def write_outputs(out_dir, costmap, frame, stamp_ns):
     """DIR/costmap.npy, info.json, costmap.png, costmap.yaml + costmap.pgm."""
-    os.makedirs(out_dir, exist_ok=True)
     data = occupancy_grid_data(costmap)
-    np.save(os.path.join(out_dir, "costmap.npy"), data)
     info = grid_info(costmap, frame, stamp_ns)
+    write_grid_outputs(out_dir, data, info)
+    return data, info
+
+
+def write_grid_outputs(out_dir, data, info, footprint=None):
+    """The files of write_outputs from the grid's data and info (a picture
+    with `footprint`, (N, 2) metres, drawn on it when given)."""
+    os.makedirs(out_dir, exist_ok=True)
+    np.save(os.path.join(out_dir, "costmap.npy"), data)
     with open(os.path.join(out_dir, "info.json"), "w") as handle:
         json.dump(info, handle, indent=1)
-    write_png(os.path.join(out_dir, "costmap.png"), data, info)
+    write_png(os.path.join(out_dir, "costmap.png"), data, info, footprint=footprint)
     _write_map_server(out_dir, data, info)
-    return data, info
 
 
 def _write_map_server(out_dir, data, info):
@@ -207,16 +221,32 @@ def _write_map_server(out_dir, data, info):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="replay", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--params", required=True, help="rosparam YAML (costmap_node: costmap: ...)")
-    parser.add_argument("--bag", required=True, help="input bag")
+    parser.add_argument("--params", help="rosparam YAML (costmap_node: costmap: ...)")
+    parser.add_argument("--bag", required=True, action="append",
+                        help="input bag; several --bag, or a quoted glob, replay a fleet (tools/fleet.py)")
     parser.add_argument("--out", required=True, help="output folder")
     parser.add_argument("--node-name", default="costmap_node")
     parser.add_argument("--costmap", default="costmap", help="costmap name (namespace under the node)")
     parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--compare", nargs=2, metavar=("PARAMS_A", "PARAMS_B"),
+                        help="replay every bag with both configurations and compare them")
+    parser.add_argument("--workers", type=int, help="worker processes of the local Dask cluster (default: cores)")
+    parser.add_argument("--scheduler", help="address of an existing Dask scheduler, instead of a local cluster")
     args = parser.parse_args(argv)
+    if (args.params is None) == (args.compare is None):
+        parser.error("give --params, or --compare PARAMS_A PARAMS_B")
+
+    from . import fleet
+
+    try:
+        bags = fleet.expand_bags(args.bag)
+    except ValueError as exc:
+        parser.error(str(exc))
+    if len(bags) > 1 or bags != args.bag or args.compare or args.workers or args.scheduler:
+        return fleet.main_fleet(args, bags, load_params_yaml)
 
     params = load_params_yaml(args.params)
-    events = read_bag_events(args.bag)
+    events = read_bag_events(bags[0])
     replay = BagReplay(params, events, node_name=args.node_name, costmap_name=args.costmap)
     costmap_ros = replay.run(progress=not args.no_progress)
     layered = costmap_ros.get_layered_costmap()
