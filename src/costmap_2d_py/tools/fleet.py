@@ -13,8 +13,8 @@ The cluster is a dask.distributed LocalCluster on 127.0.0.1 (one worker
 process per core, one thread each, no dashboard) unless a scheduler address
 is given. A bag that cannot be read (corrupt, truncated, not a bag) is
 reported by name with its error; a bag whose worker process dies is tried
-again on a fresh worker, `allowed_failures` times, then reported; the other
-bags finish either way.
+again (the LocalCluster's nanny starts a fresh worker), twice by default,
+then reported; the other bags finish either way.
 """
 
 import csv
@@ -190,9 +190,10 @@ class Cluster:
     `workers` processes (default: one per core) of one thread, no dashboard,
     numba's cache dir (NUMBA_CACHE_DIR) passed on; or on the scheduler at
     `scheduler` (its workers keep their own settings). allowed_failures: how
-    many times a task may lose its worker before it is reported."""
+    many times the scheduler lets a task lose its worker before it gives up
+    on it (run_tasks then submits it again, up to its worker_retries)."""
 
-    def __init__(self, workers=None, scheduler=None, allowed_failures=2):
+    def __init__(self, workers=None, scheduler=None, allowed_failures=0):
         import dask
         from distributed import Client, LocalCluster
 
@@ -222,31 +223,56 @@ class Cluster:
             self.cluster.close()
 
 
-def run_tasks(client, jobs, progress=True, exit_for_test=()):
+def run_tasks(client, jobs, progress=True, worker_retries=2, exit_for_test=()):
     """jobs: [(bag, params, node_name, costmap_name)] -> results in job
-    order (replay_bag_task's dicts). A task whose worker died too often
-    becomes an error result naming the bag. exit_for_test: bag paths whose
-    task makes its worker exit (tests only)."""
-    from distributed import as_completed
+    order (replay_bag_task's dicts).
 
-    futures = [client.submit(replay_bag_task, bag, params, node_name, costmap_name, bag in exit_for_test,
-                             pure=False, retries=0)
-               for bag, params, node_name, costmap_name in jobs]
-    index = {future.key: i for i, future in enumerate(futures)}
-    results = [None] * len(futures)
+    No more tasks are out than the cluster has threads, so a worker that
+    dies takes only the task it was running with it; that task is submitted
+    again, `worker_retries` times, then becomes an error result naming the
+    bag. exit_for_test: bag paths whose task makes its worker exit (tests)."""
+    from distributed import as_completed
+    from distributed.scheduler import KilledWorker
+
+    slots = max(1, sum(client.nthreads().values()))
+    results = [None] * len(jobs)
+    attempts = [0] * len(jobs)
+    job_of = {}
+    waiting = list(range(len(jobs)))[::-1]
+    running = as_completed()
+
+    def submit(i):
+        bag, params, node_name, costmap_name = jobs[i]
+        attempts[i] += 1
+        future = client.submit(replay_bag_task, bag, params, node_name, costmap_name, bag in exit_for_test,
+                               pure=False, retries=0)
+        job_of[future.key] = i
+        running.add(future)
+
+    for _ in range(min(slots, len(waiting))):
+        submit(waiting.pop())
     bar = None
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=len(futures), unit="bag", desc="replay", file=sys.stderr)
-    for future in as_completed(futures):
-        i = index[future.key]
+        bar = tqdm(total=len(jobs), unit="bag", desc="replay", file=sys.stderr)
+    for future in running:
+        i = job_of.pop(future.key)
         try:
             results[i] = future.result()
-        except Exception as exc:  # the worker died (KilledWorker) or the task could not run
+        except KilledWorker as exc:
+            if attempts[i] <= worker_retries:
+                future.release()
+                submit(i)
+                continue
+            results[i] = {"bag": jobs[i][0], "ok": False, "time_s": float("nan"),
+                          "error": "its worker died %d times (KilledWorker: %s)" % (attempts[i], exc)}
+        except Exception as exc:  # the task could not run at all
             results[i] = {"bag": jobs[i][0], "ok": False, "time_s": float("nan"),
                           "error": "%s: %s" % (type(exc).__name__, str(exc).strip().splitlines()[0])}
         future.release()
+        if waiting:
+            submit(waiting.pop())
         if bar is not None:
             bar.update(1)
     if bar is not None:
@@ -255,19 +281,25 @@ def run_tasks(client, jobs, progress=True, exit_for_test=()):
 
 
 def run_fleet(bags, params, node_name="costmap_node", costmap_name="costmap", workers=None, scheduler=None,
-              progress=True, allowed_failures=2, exit_for_test=()):
-    """Replay every bag with `params` on a cluster: results in bag order."""
-    with Cluster(workers, scheduler, allowed_failures) as cluster:
-        return run_tasks(cluster.client, [(bag, params, node_name, costmap_name) for bag in bags], progress,
-                         exit_for_test)
+              progress=True, worker_retries=2, client=None):
+    """Replay every bag with `params` on a new cluster (or on `client`'s):
+    results in bag order."""
+    jobs = [(bag, params, node_name, costmap_name) for bag in bags]
+    if client is not None:
+        return run_tasks(client, jobs, progress, worker_retries)
+    with Cluster(workers, scheduler) as cluster:
+        return run_tasks(cluster.client, jobs, progress, worker_retries)
 
 
 def run_compare(bags, params_a, params_b, node_name="costmap_node", costmap_name="costmap", workers=None,
-                scheduler=None, progress=True, allowed_failures=2):
+                scheduler=None, progress=True, worker_retries=2, client=None):
     """Both configurations over every bag: [(result_a, result_b)] in bag order."""
     jobs = [(bag, params, node_name, costmap_name) for bag in bags for params in (params_a, params_b)]
-    with Cluster(workers, scheduler, allowed_failures) as cluster:
-        results = run_tasks(cluster.client, jobs, progress)
+    if client is not None:
+        results = run_tasks(client, jobs, progress, worker_retries)
+    else:
+        with Cluster(workers, scheduler) as cluster:
+            results = run_tasks(cluster.client, jobs, progress, worker_retries)
     return list(zip(results[0::2], results[1::2]))
 
 
