@@ -239,6 +239,7 @@ COVERAGE = [
     ("roslaunch costmap_2d_py move_base_costmaps.launch",
      in_file("test/integration/move_base_legacy.test", "launch/move_base_costmaps.launch")),
     ("rosrun costmap_2d_py replay ", RUN_HERE),
+    ("rosrun costmap_2d_py fleet_bags ", RUN_HERE),
     ("rosrun costmap_2d_py render --topic ",
      in_file("test/integration/docs_example_layer_test_node.py", '"render", "--topic"')),
     ("rosrun costmap_2d_py render ", RUN_HERE),
@@ -289,13 +290,15 @@ def test_offline_tools_commands_write_what_the_page_says():
         if block.lang != "sh":
             continue
         for command in commands(block):
-            if not re.match(r"rosrun costmap_2d_py (replay|render) (?!--topic)", command):
+            if not re.match(r"rosrun costmap_2d_py (replay|render|fleet_bags) (?!--topic)", command):
                 continue
             shell = in_devel(command) if have_devel else rosrun_as_script(command)
             outputs[command] = run(shell, shell=True).stdout.strip().splitlines()[-1]
-    replays = [c for c in outputs if " replay " in c]
+    replays = [c for c in outputs if " replay " in c and "--workers" not in c]
     renders = [c for c in outputs if " render " in c]
-    assert len(replays) == 2 and len(renders) == 4
+    fleet = [c for c in outputs if " fleet_bags " in c or "--workers" in c]
+    assert len(replays) == 2 and len(renders) == 4 and len(fleet) == 3
+    check_fleet_commands(fleet, outputs)
     stated = re.findall(r"prints `(replayed [^`]+)`", read("doc/offline_tools.md"))
     assert stated == [outputs[replays[0]]] == ["replayed 21 ticks; grid 400x400 at 0.050 m in map -> build/docs/static_only"]
     for case in ("static_only", "local_laser"):
@@ -318,6 +321,31 @@ def test_offline_tools_commands_write_what_the_page_says():
         assert outputs[command].startswith("wrote %s (" % png) and outputs[command].endswith(" cells)")
         with open(os.path.join(REPO, png), "rb") as handle:
             assert handle.read(8) == b"\x89PNG\r\n\x1a\n"
+
+
+def check_fleet_commands(commands, outputs):
+    """The fleet section: the bags, the summary of a glob of them, the
+    comparison; each prints the line the page says and writes its tables."""
+    page = read("doc/offline_tools.md")
+    stated = re.findall(r"prints `((?:wrote|replayed|compared) [^`]+ -> build/docs/fleet[^`]*|wrote \d+ bags[^`]+)`",
+                        page) + re.findall(r"second `(replayed [^`]+)`", page)
+    assert sorted(outputs[c] for c in commands) == sorted(stated)
+    bags = sorted(glob.glob(os.path.join(DOC_OUT, "fleet_bags", "*.bag")))
+    assert [os.path.basename(b) for b in bags] == ["drive_0.bag", "drive_1.bag", "drive_2.bag"]
+    with open(os.path.join(DOC_OUT, "fleet", "summary.md")) as handle:
+        lines = handle.read().splitlines()
+    assert len(lines) == 2 + 3 and all("| ok |" in line for line in lines[2:])
+    for name in ("drive_0", "drive_1", "drive_2"):
+        grid = np.load(os.path.join(DOC_OUT, "fleet", name, "costmap.npy"))
+        assert grid.shape == (160, 160) and grid.dtype == np.int8
+        for folder in ("a", "b"):
+            assert os.path.exists(os.path.join(DOC_OUT, "fleet_compare", name, folder, "costmap.npy"))
+        # configuration A of the comparison is the summary run's grid
+        assert np.array_equal(np.load(os.path.join(DOC_OUT, "fleet_compare", name, "a", "costmap.npy")), grid)
+        with open(os.path.join(DOC_OUT, "fleet_compare", name, "difference.png"), "rb") as handle:
+            assert handle.read(8) == b"\x89PNG\r\n\x1a\n"
+    with open(os.path.join(DOC_OUT, "fleet_compare", "compare.md")) as handle:
+        assert len(handle.read().splitlines()) == 2 + 3
 
 
 def test_rospack_and_rosmsg_commands():
