@@ -1,9 +1,9 @@
 #!/usr/bin/env python3
 """Run every benchmark suite and print their rows as one table (what `make bench` runs).
 
-    /usr/bin/python3 bench/run_all.py [--quick] [--only kernels,cycles,node]
+    /usr/bin/python3 bench/run_all.py [--quick] [--only kernels,cycles,node,fleet]
 
-Each suite (bench_kernels.py, bench_cycles.py, bench_node.py) runs in its
+Each suite (bench_kernels.py, bench_cycles.py, bench_node.py, bench_fleet.py) runs in its
 own process, so that one's memory and threads do not weigh on the next;
 its progress goes to build/bench/<suite>.log and its rows come back as
 JSON. The table is printed and written to build/bench/results.md (rows also
@@ -27,6 +27,7 @@ SUITES = (
     ("kernels", "bench_kernels.py", [], ["--repeats", "3"]),
     ("cycles", "bench_cycles.py", [], ["--repeats", "2"]),
     ("node", "bench_node.py", [], ["--warm-runs", "2"]),
+    ("fleet", "bench_fleet.py", [], ["--repeats", "1", "--bags", "4", "--duration", "4"]),
 )
 
 
@@ -50,7 +51,7 @@ def machine_line():
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer repetitions (a smoke run)")
-    parser.add_argument("--only", default="kernels,cycles,node")
+    parser.add_argument("--only", default="kernels,cycles,node,fleet")
     args = parser.parse_args(argv)
     only = set(args.only.split(","))
     out_dir = os.path.join(common.REPO, "build", "bench")
