@@ -64,7 +64,7 @@ def single(bags):
             out[name, bag] = {
                 "data": replay.occupancy_grid_data(costmap),
                 "info": replay.grid_info(costmap, layered.get_global_frame_id(), run.final_stamp_ns),
-                "cycles": cycles, "ticks": run.ticks_done,
+                "cycles": cycles, "ticks": run.ticks_done, "preroll": run.preroll_ticks,
             }
     return out
 
@@ -142,8 +142,11 @@ def test_summary_row_numbers(bags, client, single):
     data = expected["data"]
     # bag time: /map, /tf_static and the first /tf at T0; the last /tf DURATION_S later
     assert row["duration_s"] == pytest.approx(DURATION_S, abs=1e-9)
-    # 5 pre-roll ticks (the robot standing), then T0 + k / 5 Hz up to the last message
-    assert row["cycles"] == 5 + int(math.ceil(DURATION_S * UPDATE_HZ)) + 1 == 21
+    # the pre-roll (at least 3 cycles, the robot standing), then T0 + k / 5 Hz from k = -3 to the last message
+    assert expected["preroll"] >= 3
+    assert row["cycles"] == expected["preroll"] + 3 + int(math.ceil(DURATION_S * UPDATE_HZ)) + 1
+    assert len(result["path"]) == row["cycles"] - expected["preroll"]
+    assert result["path"][0, 0] == fleet_bags.T0_NS - 3 * 10 ** 9 / UPDATE_HZ
     assert (row["width"], row["height"], row["resolution"]) == (160, 160, 0.05)
     assert row["lethal"] == int(np.count_nonzero(data == 100))
     assert row["inscribed"] == int(np.count_nonzero(data == 99))
@@ -154,7 +157,7 @@ def test_summary_row_numbers(bags, client, single):
     assert row["max_footprint_cost"] == max(costs)
     worst = costs.index(max(costs))
     assert row["max_footprint_cost_at_s"] == pytest.approx(
-        (expected["cycles"][worst][0] - expected["cycles"][0][0]) / 1e9, abs=1e-6)
+        (expected["cycles"][worst][0] - fleet_bags.T0_NS) / 1e9, abs=1e-6)
     assert row["time_s"] > 0 and row["status"] == "ok" and row["error"] == ""
 
 
@@ -244,7 +247,7 @@ def test_tables_and_outputs(bags, client, tmp_path):
     with open(tmp_path / "drive_0" / "costmap.png", "rb") as handle:
         assert handle.read(8) == b"\x89PNG\r\n\x1a\n"
     with open(tmp_path / "drive_0" / "path.csv") as handle:
-        assert len(handle.read().splitlines()) == 1 + results[0]["cycles"]
+        assert len(handle.read().splitlines()) == 1 + results[0]["cycles"] - results[0]["preroll_cycles"]
 
 
 def test_bag_labels_and_globs(tmp_path):

@@ -116,9 +116,11 @@ class PathRecorder:
 def replay_bag_task(bag_path, params, node_name="costmap_node", costmap_name="costmap", exit_for_test=False):
     """Replay one bag (run on a worker). Returns a dict: bag, ok, error,
     costs (uint8 (h, w), the master grid at the end), info (replay.grid_info),
-    path ((M, 5): tick_ns, x, y, yaw, footprint cost), worst_footprint,
-    cycles, duration_s (last - first message), time_s (this task's wall
-    time), warnings ([(level, text)] the costmap logged at warn and above).
+    path ((M, 5): tick_ns, x, y, yaw, footprint cost, from the cycle at
+    T0 - 3 cycles on: the pre-roll's cycles, long before the bag, are not
+    on it), worst_footprint, cycles (all, the pre-roll's included),
+    preroll_cycles, start_ns (the bag's first message), duration_s (last -
+    first message), time_s (this task's wall time), warnings ([(level, text)] the costmap logged at warn and above).
 
     exit_for_test: the worker process exits at once (a test's dying worker)."""
     if exit_for_test:
@@ -145,6 +147,8 @@ def replay_bag_task(bag_path, params, node_name="costmap_node", costmap_name="co
             path=recorder.array(),
             worst_footprint=recorder.worst_footprint,
             cycles=run.ticks_done,
+            preroll_cycles=run.preroll_ticks,
+            start_ns=min(stamps),
             duration_s=(max(stamps) - min(stamps)) / 1e9,
             warnings=[(level, text) for level, text in run.host.logs if level in ("warn", "error", "fatal")],
         )
@@ -312,7 +316,8 @@ SUMMARY_COLUMNS = ("bag", "status", "duration_s", "cycles", "width", "height", "
 
 def summary_row(label, result):
     """One bag's row (SUMMARY_COLUMNS): counts of the end grid, the highest
-    footprint cost along the path and when (seconds after the first cycle)."""
+    footprint cost along the path and when (seconds after the bag's first
+    message; the first after it where several cycles share the highest)."""
     row = dict.fromkeys(SUMMARY_COLUMNS, "")
     row.update(bag=label, status="ok" if result["ok"] else "error", time_s=round(result["time_s"], 3),
                error=result.get("error") or "")
@@ -327,7 +332,7 @@ def summary_row(label, result):
     if len(path):
         worst = int(np.argmax(path[:, 4]))
         row.update(max_footprint_cost=int(path[worst, 4]),
-                   max_footprint_cost_at_s=round((path[worst, 0] - path[0, 0]) / 1e9, 3))
+                   max_footprint_cost_at_s=round((path[worst, 0] - result["start_ns"]) / 1e9, 3))
     return row
 
 
