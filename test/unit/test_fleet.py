@@ -36,9 +36,14 @@ def bags(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def client():
-    with fleet.Cluster(workers=2) as cluster:
-        yield cluster.client
+def cluster():
+    with fleet.Cluster(workers=2) as local:
+        yield local
+
+
+@pytest.fixture(scope="module")
+def client(cluster):
+    return cluster.client
 
 
 @pytest.fixture(scope="module")
@@ -258,3 +263,38 @@ def test_bag_labels_and_globs(tmp_path):
         str(tmp_path / "a.bag"), str(tmp_path / "b.bag"), "z.bag"]
     with pytest.raises(ValueError):
         fleet.expand_bags([str(tmp_path / "*.nothing")])
+
+
+def test_the_local_cluster_is_loopback_only_without_dashboard(cluster, client):
+    import sys
+
+    info = client.scheduler_info()
+    assert info["address"].startswith("tcp://127.0.0.1:")
+    assert len(info["workers"]) == 2
+    for address, worker in info["workers"].items():
+        assert address.startswith("tcp://127.0.0.1:") and worker["nthreads"] == 1
+        assert worker["nanny"].startswith("tcp://127.0.0.1:")
+    # the scheduler's HTTP server (health and metrics routes only) listens on loopback alone
+    sockets = [s.getsockname()[0] for s in cluster.cluster.scheduler.http_server._sockets.values()]
+    assert sockets and set(sockets) == {"127.0.0.1"}
+    assert "distributed.dashboard.scheduler" not in sys.modules
+
+
+def test_command_line_on_an_existing_scheduler(bags, client, tmp_path, capsys):
+    out = tmp_path / "out"
+    status = replay.main(["--params", PARAMS_A, "--bag", bags["good"][2], "--bag", bags["truncated"],
+                          "--out", str(out), "--scheduler", client.scheduler.address, "--no-progress"])
+    assert status == 1  # one bag failed
+    printed = capsys.readouterr()
+    assert printed.out.strip().endswith("1 failed -> %s" % out)
+    assert "[ERROR] truncated: ROSBagUnindexedException" in printed.err
+    with open(out / "summary.csv") as handle:
+        rows = list(csv.DictReader(handle))
+    assert [(r["bag"], r["status"]) for r in rows] == [("drive_2", "ok"), ("truncated", "error")]
+    # the grid the single replay gives for that bag
+    assert np.array_equal(np.load(out / "drive_2" / "costmap.npy"),
+                          replay.occupancy_grid_data(
+                              replay.BagReplay(replay.load_params_yaml(PARAMS_A),
+                                               replay.read_bag_events(bags["good"][2])).run()
+                              .get_layered_costmap().get_costmap()))
+    assert not (out / "truncated").exists()

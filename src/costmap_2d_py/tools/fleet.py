@@ -210,8 +210,11 @@ class Cluster:
         if workers < 1:
             raise ValueError("--workers must be >= 1, got %d" % workers)
         env = {"NUMBA_CACHE_DIR": os.environ["NUMBA_CACHE_DIR"]} if "NUMBA_CACHE_DIR" in os.environ else {}
+        # No dashboard; the scheduler's small HTTP server (health, metrics)
+        # cannot be switched off: it listens on loopback, on a free port.
         self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                    dashboard_address=None, silence_logs=logging.ERROR, env=env)
+                                    dashboard_address=None, silence_logs=logging.ERROR, env=env,
+                                    scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"})
         self.client = Client(self.cluster)
 
     def __enter__(self):
