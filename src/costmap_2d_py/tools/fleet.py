@@ -525,6 +525,8 @@ def main_fleet(args, bags, load_params):
         pairs = run_compare(bags, load_params(args.compare[0]), load_params(args.compare[1]), **options)
         rows = []
         for label, (result_a, result_b) in zip(labels, pairs):
+            _print_warnings(label + " (A)", result_a)
+            _print_warnings(label + " (B)", result_b)
             row, _, crossings = compare_row(label, result_a, result_b)
             rows.append(row)
             if row["status"] == "ok":
