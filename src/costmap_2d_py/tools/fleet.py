@@ -24,11 +24,10 @@ import logging
 import os
 import sys
 import time
-import traceback
 
 import numpy as np
 
-from ..cost_values import FREE_SPACE, INSCRIBED_INFLATED_OBSTACLE, LETHAL_OBSTACLE, MAX_NON_OBSTACLE, NO_INFORMATION
+from ..cost_values import FREE_SPACE, INSCRIBED_INFLATED_OBSTACLE, LETHAL_OBSTACLE, NO_INFORMATION
 
 # --------------------------------------------------------------------------
 # Cost classes (from cost_values.py)
@@ -45,8 +44,7 @@ def _class_table():
     table[INSCRIBED_INFLATED_OBSTACLE] = INSCRIBED
     table[LETHAL_OBSTACLE] = LETHAL
     table[NO_INFORMATION] = UNKNOWN
-    assert MAX_NON_OBSTACLE == INSCRIBED_INFLATED_OBSTACLE - 1  # 1..252 are "cost"
-    return table
+    return table  # 1 .. MAX_NON_OBSTACLE (the one below inscribed) stay "cost"
 
 
 CLASS_OF_COST = _class_table()
@@ -153,10 +151,15 @@ def replay_bag_task(bag_path, params, node_name="costmap_node", costmap_name="co
             warnings=[(level, text) for level, text in run.host.logs if level in ("warn", "error", "fatal")],
         )
     except Exception as exc:  # a bad bag is a row of the report, not the end of the run
-        result["error"] = "%s: %s" % (type(exc).__name__, str(exc).strip().splitlines()[0] if str(exc).strip()
-                                      else traceback.format_exc().strip().splitlines()[-1])
+        result["error"] = _error_text(exc)
     result["time_s"] = time.perf_counter() - started
     return result
+
+
+def _error_text(exc):
+    """`Type: first line of the message` (the type alone when there is none)."""
+    text = str(exc).strip()
+    return "%s: %s" % (type(exc).__name__, text.splitlines()[0]) if text else type(exc).__name__
 
 
 # --------------------------------------------------------------------------
@@ -275,8 +278,7 @@ def run_tasks(client, jobs, progress=True, worker_retries=2, exit_for_test=()):
             results[i] = {"bag": jobs[i][0], "ok": False, "time_s": float("nan"),
                           "error": "its worker died %d times (KilledWorker: %s)" % (attempts[i], exc)}
         except Exception as exc:  # the task could not run at all
-            results[i] = {"bag": jobs[i][0], "ok": False, "time_s": float("nan"),
-                          "error": "%s: %s" % (type(exc).__name__, str(exc).strip().splitlines()[0])}
+            results[i] = {"bag": jobs[i][0], "ok": False, "time_s": float("nan"), "error": _error_text(exc)}
         future.release()
         if waiting:
             submit(waiting.pop())
