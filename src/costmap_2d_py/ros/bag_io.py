@@ -9,7 +9,7 @@ import roslib.message
 from rospy.numpy_msg import numpy_msg
 
 from ..host import yaw_to_quaternion
-from .conversions import occupancy_grid_to_array, occupancy_grid_update_to_array
+from .conversions import occupancy_grid_to_array, occupancy_grid_update_to_array, time_from_ns
 
 NS_PER_S = 10 ** 9
 # message types whose big arrays are decoded as numpy views (rospy.numpy_msg)
@@ -93,7 +93,7 @@ def write_drive_bag(path, recording, t0_ns, scan_rate):
     say latching=1), odom -> base on `/tf`, the scans on `/scan`."""
     from tf2_msgs.msg import TFMessage
 
-    from .rig_io import grid_message, ros_time, scan_message, transform_stamped
+    from .rig_io import grid_message, scan_message, transform_stamped
 
     frames = recording.frames
 
@@ -102,7 +102,7 @@ def write_drive_bag(path, recording, t0_ns, scan_rate):
                 "callerid": "/fleet_bags", "latching": "1"}
 
     with rosbag.Bag(path, "w") as bag:
-        stamp = ros_time(t0_ns)
+        stamp = time_from_ns(t0_ns)
         grid = grid_message(recording.grid, stamp)
         bag.write("/map", grid, stamp, connection_header=latched("/map", grid))
         static = TFMessage([transform_stamped(parent, child, t0_ns, xyz, q)
@@ -115,9 +115,9 @@ def write_drive_bag(path, recording, t0_ns, scan_rate):
             quaternion = yaw_to_quaternion(yaw)
             msg = TFMessage([transform_stamped(frames["odom_frame"], frames["base_frame"], t_ns, (x, y, 0.0),
                                                quaternion)])
-            bag.write("/tf", msg, ros_time(t_ns))
+            bag.write("/tf", msg, time_from_ns(t_ns))
             while next_scan < len(scans) and scans[next_scan][0] <= t_ns:
                 scan_ns, ranges = scans[next_scan]
                 bag.write("/scan", scan_message(frames["laser_frame"], scan_ns, recording.laser, 1.0 / scan_rate,
-                                                ranges), ros_time(scan_ns))
+                                                ranges), time_from_ns(scan_ns))
                 next_scan += 1
