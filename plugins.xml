@@ -1,6 +1,7 @@
 <!-- Layers this package provides, in pluginlib's class_loader manifest format.
-     "type" is the Python module path and class; the costmap_2d:: names are
-     aliases so that unchanged costmap_2d YAML files load these classes. -->
+     "type" is the Python module path and class; the costmap_2d:: (and
+     range_sensor_layer::) names are aliases so that unchanged costmap_2d
+     YAML files load these classes. -->
 <class_libraries>
   <library path="costmap_2d_py">
     <class name="costmap_2d_py::StaticLayer"
@@ -23,6 +24,11 @@
            base_class_type="costmap_2d_py::Layer">
       <description>Spreads decaying cost around lethal cells out to the inflation radius.</description>
     </class>
+    <class name="costmap_2d_py::RangeSensorLayer"
+           type="costmap_2d_py.layers.range_sensor_layer.RangeSensorLayer"
+           base_class_type="costmap_2d_py::Layer">
+      <description>Updates occupancy probabilities in the cone of sonar and IR sensor_msgs/Range readings.</description>
+    </class>
 
     <class name="costmap_2d::StaticLayer"
            type="costmap_2d_py.layers.static_layer.StaticLayer"
@@ -43,6 +49,11 @@
            type="costmap_2d_py.layers.inflation_layer.InflationLayer"
            base_class_type="costmap_2d_py::Layer">
       <description>Alias of costmap_2d_py::InflationLayer under the C++ costmap_2d name.</description>
+    </class>
+    <class name="range_sensor_layer::RangeSensorLayer"
+           type="costmap_2d_py.layers.range_sensor_layer.RangeSensorLayer"
+           base_class_type="costmap_2d_py::Layer">
+      <description>Alias of costmap_2d_py::RangeSensorLayer under the C++ range_sensor_layer name.</description>
     </class>
   </library>
 </class_libraries>

@@ -3,8 +3,9 @@
 Messages are duck-typed (attribute access only; no message module is
 imported): LaserScan (header, angle_min, angle_max, angle_increment,
 time_increment, range_min, range_max, ranges), PointCloud (header, points
-with x/y/z, channels) and PointCloud2 (header, height, width, fields with
-name/offset/datatype/count, is_bigendian, point_step, row_step, data).
+with x/y/z, channels), PointCloud2 (header, height, width, fields with
+name/offset/datatype/count, is_bigendian, point_step, row_step, data) and
+Range (header, field_of_view, min_range, max_range, range: one reading).
 Decoding is numpy (`np.frombuffer` with a structured dtype); the few libm
 calls a scan needs go through a numba kernel.
 
@@ -12,6 +13,7 @@ Malformed input raises SensorDataError naming the field and its value; the
 caller logs it and drops the message.
 """
 
+import collections
 import itertools
 import math
 import operator
@@ -356,3 +358,34 @@ def _check_channels(cloud, n_points):
             raise SensorDataError("channels[%d].values" % index, "%d value%s" % (count, "" if count == 1 else "s"),
                                   "channel %r has fewer values than the %d points"
                                   % (str(getattr(channel, "name", "")), n_points))
+
+
+# --------------------------------------------------------------------------
+# Range
+
+
+# One sensor_msgs/Range as the range sensor layer keeps it: frame_id (str),
+# stamp (the header's Time-like, kept exact), and field_of_view, min_range,
+# max_range, range as np.float32 (the message's float32 values).
+RangeReading = collections.namedtuple("RangeReading", "frame_id stamp field_of_view min_range max_range range")
+
+_RANGE_FIELDS = ("field_of_view", "min_range", "max_range", "range")
+
+
+def range_to_reading(message):
+    """sensor_msgs/Range -> RangeReading: six attribute reads, nothing per
+    element. Raises SensorDataError naming a missing or non-numeric field."""
+    try:
+        header = message.header
+        frame_id = header.frame_id
+        stamp = header.stamp
+    except AttributeError as error:
+        raise SensorDataError("header", "?", "unreadable header (%s)" % error) from None
+    if not isinstance(frame_id, str):
+        raise SensorDataError("header.frame_id", repr(frame_id), "is not a string")
+    values = []
+    for name in _RANGE_FIELDS:
+        if not hasattr(message, name):
+            raise SensorDataError(name, "missing", "the message has no field %s" % name)
+        values.append(_scalar_float32(message, name))
+    return RangeReading(frame_id, stamp, *values)

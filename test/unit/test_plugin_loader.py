@@ -28,7 +28,12 @@ BUILTIN = {
     "VoxelLayer": "costmap_2d_py.layers.voxel_layer.VoxelLayer",
     "InflationLayer": "costmap_2d_py.layers.inflation_layer.InflationLayer",
 }
-OWN_NAMES = sorted(["costmap_2d::" + n for n in BUILTIN] + ["costmap_2d_py::" + n for n in BUILTIN])
+# layers of other packages than costmap_2d, under their C++ names: C++ name -> Python type
+OTHER_ALIASES = {
+    "range_sensor_layer::RangeSensorLayer": "costmap_2d_py.layers.range_sensor_layer.RangeSensorLayer",
+}
+OWN_NAMES = sorted(["costmap_2d::" + n for n in BUILTIN] + ["costmap_2d_py::" + n for n in BUILTIN]
+                   + list(OTHER_ALIASES) + ["costmap_2d_py::" + n.split("::")[1] for n in OTHER_ALIASES])
 
 
 def write_manifest(directory, classes, root="library", base="costmap_2d_py::Layer", filename=None):
@@ -76,6 +81,18 @@ def test_offline_loader_knows_the_builtin_names():
         assert loader.get_class_description("costmap_2d_py::" + short) != ""
 
 
+@pytest.mark.parametrize("cpp_name", sorted(OTHER_ALIASES))
+def test_other_packages_cpp_names_load_this_packages_layers(cpp_name):
+    # e.g. range_sensor_layer::RangeSensorLayer in an unchanged costmap_2d YAML
+    loader = ClassLoader(use_ros=False)
+    module_name, _, class_name = OTHER_ALIASES[cpp_name].rpartition(".")
+    cls = loader.load_class(cpp_name)
+    assert (cls.__module__, cls.__name__) == (module_name, class_name) and issubclass(cls, Layer)
+    assert loader.load_class("costmap_2d_py::" + cpp_name.split("::")[1]) is cls
+    assert loader.get_class_package(cpp_name) == "costmap_2d_py"
+    assert isinstance(loader.create_instance(cpp_name), cls)
+
+
 @pytest.mark.parametrize("short", sorted(BUILTIN))
 def test_builtin_layer_loads_or_fails_cleanly(short):
     loader = ClassLoader(use_ros=False)
@@ -115,7 +132,8 @@ def test_unknown_type_lists_the_declared_types():
         "According to the loaded plugin descriptions the class costmap_2d::NoSuchLayer with base class type "
         "costmap_2d_py::Layer does not exist. Declared types are  costmap_2d::InflationLayer "
         "costmap_2d::ObstacleLayer costmap_2d::StaticLayer costmap_2d::VoxelLayer costmap_2d_py::InflationLayer "
-        "costmap_2d_py::ObstacleLayer costmap_2d_py::StaticLayer costmap_2d_py::VoxelLayer"
+        "costmap_2d_py::ObstacleLayer costmap_2d_py::RangeSensorLayer costmap_2d_py::StaticLayer "
+        "costmap_2d_py::VoxelLayer range_sensor_layer::RangeSensorLayer"
     )
 
 

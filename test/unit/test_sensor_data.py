@@ -269,3 +269,36 @@ def test_stamps():
     assert sensor_data.stamp_to_nsec(NS(secs=12, nsecs=345)) == 12000000345
     assert sensor_data.stamp_to_sec(NS(secs=12, nsecs=500000000)) == 12.5
     assert sensor_data.nsec_to_sec(1000100000000) == 1000.0 + 1e-9 * 100000000.0
+
+
+# -- Range ------------------------------------------------------------------------------------
+def test_range_to_reading_keeps_float32_and_the_exact_stamp():
+    stamp = NS(secs=1000, nsecs=40000000)
+    msg = NS(header=NS(frame_id="sonar_front", stamp=stamp, seq=3), radiation_type=0, field_of_view=0.5,
+             min_range=0.02, max_range=3.0, range=1.2345678)
+    reading = sensor_data.range_to_reading(msg)
+    assert reading.frame_id == "sonar_front" and reading.stamp is stamp
+    for name in ("field_of_view", "min_range", "max_range", "range"):
+        value = getattr(reading, name)
+        assert isinstance(value, np.float32) and value == np.float32(getattr(msg, name))
+    assert float(reading.min_range) == 0.019999999552965164  # what a float32 min_range of 0.02 holds
+    assert reading._replace(range=reading.min_range).range == reading.min_range
+    assert math.isinf(sensor_data.range_to_reading(NS(header=msg.header, field_of_view=0.5, min_range=0.1,
+                                                      max_range=0.1, range=float("-inf"))).range)
+
+
+def test_range_to_reading_names_the_bad_field():
+    header = NS(frame_id="s", stamp=1.0)
+    with pytest.raises(SensorDataError) as info:
+        sensor_data.range_to_reading(NS(header=header, field_of_view=0.5, min_range=0.1, max_range=1.0))
+    assert (info.value.field, info.value.value) == ("range", "missing")
+    with pytest.raises(SensorDataError) as info:
+        sensor_data.range_to_reading(NS(header=header, field_of_view="wide", min_range=0.1, max_range=1.0, range=1.0))
+    assert info.value.field == "field_of_view"
+    with pytest.raises(SensorDataError) as info:
+        sensor_data.range_to_reading(NS(header=NS(frame_id=5, stamp=1.0), field_of_view=0.5, min_range=0.1,
+                                        max_range=1.0, range=1.0))
+    assert info.value.field == "header.frame_id"
+    with pytest.raises(SensorDataError) as info:
+        sensor_data.range_to_reading(NS(field_of_view=0.5))
+    assert info.value.field == "header"
