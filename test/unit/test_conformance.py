@@ -1,23 +1,34 @@
 """Offline conformance: each recorded C++ costmap_2d case, replayed through the
-ReplayHost (no ROS master), must give the golden grid in every cell."""
+ReplayHost (no ROS master), must give the golden grid in every cell (and,
+where the case keeps golden_updates.npz, the golden published stream)."""
 
 import json
 import os
+import zlib
 
 import numpy as np
 import pytest
 
 from costmap_2d_py.ros import replay
+from costmap_2d_py.sensor_data import stamp_to_nsec
 
 DATA = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data", "conformance")
-CASES = ["static_only", "local_laser", "voxel_cloud", "pre_hydro"]
+CASES = ["static_only", "local_laser", "voxel_cloud", "pre_hydro", "range_sonar_ring"]
+# cases whose golden files include the published stream (golden_updates.npz)
+STREAM_CASES = ["range_sonar_ring"]
+T0_NS = 1000 * 10 ** 9  # every case's bag starts here; the stream is compared from it on
+NS = "/costmap_node/costmap"
 
 
-def _run_case(case):
+def _run_case(case, preroll_cycles=3, on_message=None):
     folder = os.path.join(DATA, case)
     params = replay.load_params_yaml(os.path.join(folder, "params.yaml"))
     events = replay.read_bag_events(os.path.join(folder, "input.bag"))
-    run = replay.BagReplay(params, events)
+    run = replay.BagReplay(params, events, preroll_cycles=preroll_cycles)
+    if on_message is not None:
+        # a subscriber on each output, as the recorder of the golden run had
+        run.host.subscribe(NS + "/costmap", "nav_msgs/OccupancyGrid", lambda m: on_message("full", m))
+        run.host.subscribe(NS + "/costmap_updates", "map_msgs/OccupancyGridUpdate", lambda m: on_message("update", m))
     costmap_ros = run.run()
     return run, costmap_ros, folder
 
@@ -81,3 +92,47 @@ def test_replay_voxel_grid_matches_golden():
     np.testing.assert_allclose([origin["x"], origin["y"], origin["z"]], golden["origin"], atol=1e-6)
     res = msg["resolutions"]
     np.testing.assert_allclose([res["x"], res["y"], res["z"]], golden["resolutions"], atol=1e-7)
+
+
+def _stream_key(kind, stamp_ns, geometry, data):
+    return (stamp_ns, kind, tuple(geometry), zlib.crc32(np.ascontiguousarray(data, dtype=np.int8).tobytes()))
+
+
+@pytest.mark.parametrize("case", STREAM_CASES)
+def test_replay_matches_golden_stream(case):
+    """Every costmap / costmap_updates message stamped from T0 on: the same stamps, the same
+    windows (x, y, width, height; full grids: shape and origin) and the same data (crc32).
+
+    The live player jumps onto the tick grid at T0 - 3 cycles after its pre-roll, so the
+    node's first publish after the jump falls on that tick (its last one lies far back in
+    the pre-roll) and sets the phase of every later one. A replay whose first update cycle
+    is that tick (one pre-roll cycle) has the same phase."""
+    ours = []
+
+    def record(kind, msg):
+        stamp = stamp_to_nsec(msg.header.stamp)
+        if stamp < T0_NS:
+            return
+        if kind == "full":
+            geometry = (msg.info.height, msg.info.width, round(msg.info.origin.position.x, 9),
+                        round(msg.info.origin.position.y, 9))
+        else:
+            geometry = (msg.x, msg.y, msg.width, msg.height)
+        ours.append(_stream_key(kind, stamp, geometry, msg.data))
+
+    _run_case(case, preroll_cycles=1, on_message=record)
+    with np.load(os.path.join(DATA, case, "golden_updates.npz")) as golden:
+        want = [(int(st), "update", tuple(int(v) for v in xywh), int(crc))
+                for st, xywh, crc in zip(golden["update_stamp_ns"], golden["update_xywh"], golden["update_crc32"])
+                if st >= T0_NS]
+        want += [(int(st), "full", (int(shape[0]), int(shape[1]), round(float(org[0]), 9), round(float(org[1]), 9)),
+                  int(crc))
+                 for st, shape, org, crc in zip(golden["grid_stamp_ns"], golden["grid_shape"], golden["grid_origin"],
+                                                golden["grid_crc32"]) if st >= T0_NS]
+    want.sort()
+    ours.sort()
+    print("%s: %d messages from T0 on, golden %d" % (case, len(ours), len(want)))
+    assert len(want) > 0
+    differing = [(a, b) for a, b in zip(ours, want) if a != b]
+    assert not differing, "%s: %d of %d messages differ, first %s" % (case, len(differing), len(want), differing[:3])
+    assert len(ours) == len(want)
