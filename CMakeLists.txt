@@ -1,5 +1,5 @@
 # Build description of costmap_2d_py: a pure-Python catkin package with one
-# message, five dynamic_reconfigure configs and rostest integration tests.
+# message, six dynamic_reconfigure configs and rostest integration tests.
 cmake_minimum_required(VERSION 3.0.2)
 project(costmap_2d_py)
 
@@ -27,6 +27,7 @@ generate_dynamic_reconfigure_options(
   cfg/GenericPlugin.cfg
   cfg/InflationPlugin.cfg
   cfg/ObstaclePlugin.cfg
+  cfg/RangeSensorLayer.cfg
   cfg/VoxelPlugin.cfg
 )
 

@@ -3,7 +3,7 @@ input sensor types, clear_on_max_reading, bounds, the cost rule, no_readings_tim
 is_current, reset, decay, and bad input (NaN, out of range, unknown frame)."""
 
 import math
-import sys
+import os
 from types import SimpleNamespace as NS
 
 import numpy as np
@@ -434,3 +434,55 @@ def test_rolling_window_moves_the_layer_grid():
     assert shift in (19, 20)
     assert layer.origin_x == shift * RES and layer.origin_y == 0.0
     assert np.all(layer.costmap[:, -shift:] == 127)  # uncovered cells take the default 0.5
+
+
+# -- RangeSensorLayer.cfg ---------------------------------------------------------------------------
+# range_sensor_layer 0.5.0's cfg/RangeSensorLayer.cfg: name, type, default, min, max
+REFERENCE_CFG = (
+    ("enabled", "bool", True, False, True),
+    ("phi", "double", 1.2, -math.inf, math.inf),
+    ("inflate_cone", "double", 1.0, 0.0, 1.0),
+    ("no_readings_timeout", "double", 0.0, 0.0, math.inf),
+    ("clear_threshold", "double", 0.2, 0.0, 1.0),
+    ("mark_threshold", "double", 0.8, 0.0, 1.0),
+    ("clear_on_max_reading", "bool", False, False, True),
+)
+
+
+def cfg_file_fields(path):
+    """The gen.add(...) calls of a dynamic_reconfigure .cfg file, read with ast (nothing is run):
+    (name, type, default, min, max), with the generator's unbounded limits filled in."""
+    import ast
+
+    kinds = {"bool_t": "bool", "double_t": "double", "int_t": "int", "str_t": "str"}
+    unbounded = {"bool": (False, True), "double": (-math.inf, math.inf)}
+    fields = []
+    for node in ast.walk(ast.parse(open(path).read())):
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr == "add":
+            args = node.args
+            kind = kinds[args[1].id]
+            values = [ast.literal_eval(a) for a in args[4:7]]
+            default = values[0]
+            low = values[1] if len(values) > 1 else unbounded[kind][0]
+            high = values[2] if len(values) > 2 else unbounded[kind][1]
+            fields.append((ast.literal_eval(args[0]), kind, default, low, high))
+    return tuple(fields)
+
+
+def test_cfg_file_is_the_references():
+    repo = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    assert cfg_file_fields(os.path.join(repo, "cfg", "RangeSensorLayer.cfg")) == REFERENCE_CFG
+    from costmap_2d_py.ros import reconfigure
+
+    assert reconfigure.layer_config_name(RangeSensorLayer()) == "RangeSensorLayer"
+
+
+def test_layer_fields_are_the_cfgs():
+    from costmap_2d_py.layers.range_sensor_layer import CONFIG_FIELDS
+
+    bounded = {"bool": (False, True), "double": (-math.inf, math.inf)}
+    ours = tuple((name, kind, default, bounded[kind][0] if low is None else low,
+                  bounded[kind][1] if high is None else high) for name, kind, default, low, high in CONFIG_FIELDS)
+    assert ours == REFERENCE_CFG
+    node, _, layer = make_layer()
+    assert layer.read_reconfigure_params() == {f[0]: f[2] for f in REFERENCE_CFG}
