@@ -16,13 +16,18 @@ parameters deleted. Asserted per case:
 * voxel_cloud: the voxel grid's data (and size) equal voxel_grid.npz's;
 * ~costmap/costmap and ~costmap/costmap_updates are nav_msgs/OccupancyGrid
   and map_msgs/OccupancyGridUpdate, as the master lists them and in the
-  connection header of every message seen (type and md5sum).
+  connection header of every message seen (type and md5sum);
+* where the case keeps golden_updates.npz (range_sonar_ring): every
+  costmap_updates message stamped from T0 on, as a subscriber of this
+  process received it, has the golden stamp, window and data (crc32).
 """
 
 import os
 import sys
+import threading
 import time
 import unittest
+import zlib
 
 import numpy as np
 import rospkg
@@ -32,6 +37,7 @@ from map_msgs.msg import OccupancyGridUpdate
 from nav_msgs.msg import OccupancyGrid
 
 from costmap_2d_py.ros import lockstep_player
+from costmap_2d_py.ros.conversions import NumpyOccupancyGridUpdate
 
 PKG = "costmap_2d_py"
 HERE = os.path.dirname(os.path.realpath(__file__))
@@ -39,6 +45,7 @@ REPO = os.path.dirname(os.path.dirname(HERE))
 DATA = os.path.join(REPO, "test", "data", "conformance")
 NS = "/costmap_node/costmap"
 NODE_CMD = ["rosrun", PKG, "node"]
+T0_NS = 1000 * 10 ** 9  # every case's bag starts here; the stream is compared from it on
 EXPECTED_TYPES = {
     NS + "/costmap": (OccupancyGrid._type, OccupancyGrid._md5sum),
     NS + "/costmap_updates": (OccupancyGridUpdate._type, OccupancyGridUpdate._md5sum),
@@ -59,17 +66,45 @@ def node_env():
     return env
 
 
+class _UpdateStream:
+    """(stamp_ns, (x, y, width, height), crc32 of the data) of every costmap_updates
+    message stamped from T0 on."""
+
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.updates = []
+
+    def on_update(self, raw):
+        msg = NumpyOccupancyGridUpdate()
+        msg.deserialize_numpy(raw._buff, np)
+        stamp = msg.header.stamp.secs * 10 ** 9 + msg.header.stamp.nsecs
+        if stamp < T0_NS:
+            return
+        key = (stamp, (int(msg.x), int(msg.y), int(msg.width), int(msg.height)),
+               zlib.crc32(np.ascontiguousarray(msg.data, dtype=np.int8).tobytes()))
+        with self.lock:
+            self.updates.append(key)
+
+
 class ConformanceLiveTest(unittest.TestCase):
-    def play(self, case):
+    def play(self, case, stream=None):
         folder = os.path.join(DATA, case)
         log_dir = os.path.join(rospkg.get_log_dir(), "conformance_live")
         os.makedirs(log_dir, exist_ok=True)
         started = time.monotonic()
+        subscriber = None
+        if stream is not None:
+            # this process's subscription of the topic (shared with the player's)
+            subscriber = rospy.Subscriber(NS + "/costmap_updates", rospy.AnyMsg, stream.on_update, queue_size=None,
+                                          buff_size=1 << 24)
         try:
             result = lockstep_player.play_case(folder, NODE_CMD, log_path=os.path.join(log_dir, case + "_node.log"),
                                                env=node_env(), log=lambda text: say("%s: %s" % (case, text)))
         except lockstep_player.PlayError as error:
             self.fail(str(error))
+        finally:
+            if subscriber is not None:
+                subscriber.unregister()
         say("%s: played %d ticks in %.1f s (pre-roll %.1f s, lockstep %.1f s; tick -> footprint %s s; "
             "%d full grids, %d updates; settle by %s; %d idle timeouts)"
             % (case, result.stats["ticks"], time.monotonic() - started, result.stats["preroll_s"],
@@ -115,8 +150,23 @@ class ConformanceLiveTest(unittest.TestCase):
             self.assertEqual(tuple(header), EXPECTED_TYPES[topic.split(" ")[0]],
                              "%s: connection header of %s" % (case, topic))
 
+    def check_stream(self, case, stream):
+        with np.load(os.path.join(DATA, case, "golden_updates.npz")) as golden:
+            want = sorted((int(st), tuple(int(v) for v in xywh), int(crc))
+                          for st, xywh, crc in zip(golden["update_stamp_ns"], golden["update_xywh"],
+                                                   golden["update_crc32"]) if st >= T0_NS)
+        got = sorted(stream.updates)
+        say("%s: %d costmap_updates from T0 on, golden %d" % (case, len(got), len(want)))
+        differing = [(a, b) for a, b in zip(got, want) if a != b]
+        self.assertEqual(differing, [], "%s: %d updates differ (live, golden), first %s"
+                         % (case, len(differing), differing[:3]))
+        self.assertEqual(len(got), len(want), "%s: number of updates from T0 on" % case)
+
     def check_case(self, case):
-        result, golden = self.play(case)
+        stream = None
+        if os.path.isfile(os.path.join(DATA, case, "golden_updates.npz")):
+            stream = _UpdateStream()
+        result, golden = self.play(case, stream)
         self.check_grid(case, result, golden)
         self.check_info(case, result, golden)
         self.check_footprint(case, result, golden)
@@ -131,6 +181,8 @@ class ConformanceLiveTest(unittest.TestCase):
             equal = int(np.count_nonzero(voxel["data"] == want)) if voxel["data"].shape == want.shape else 0
             say("%s: voxel grid %d / %d columns equal" % (case, equal, want.size))
             self.assertTrue(np.array_equal(voxel["data"], want), "%s: voxel grid data differ" % case)
+        if stream is not None:
+            self.check_stream(case, stream)
 
     # unittest runs these in name order: the cases in sequence, one node each
     def test_1_static_only(self):
@@ -144,6 +196,9 @@ class ConformanceLiveTest(unittest.TestCase):
 
     def test_4_pre_hydro(self):
         self.check_case("pre_hydro")
+
+    def test_5_range_sonar_ring(self):
+        self.check_case("range_sonar_ring")
 
 
 if __name__ == "__main__":
