@@ -1,18 +1,5 @@
-"""kernels/range_sensor.py against range_sensor_layer 0.5.0's formulas, written out here in plain Python.
-
-The reference (range_sensor_layer.cpp, noetic, 0.5.0):
-  gamma(theta)  = 0 if |theta| > max_angle else 1 - (theta / max_angle)^2
-  delta(phi)    = 1 - (1 + tanh(2 (phi - phi_v))) / 2
-  sensor_model  = (1 - l) / 2                                   for 0 <= phi < r - 2 d r
-                  l / 2 ((phi - (r - 2 d r)) / (d r))^2 + (1 - l) / 2  for phi < r - d r
-                  l ((1 - J^2 / 2) - 1/2) + 1/2, J = (r - phi) / (d r)  for phi < r + d r
-                  1/2                                            beyond
-  with l = delta(phi) gamma(theta), d = the cell size;
-  update_cell   p' = s p / (s p + (1 - s)(1 - p)), p = cost / 254, cost' = (uchar)(p' 254);
-  updateCostmap the target cell gets 233 first; the box of the origin and
-                the cone sides at 1.2 r is updated (clear: s = 0 everywhere in it);
-  updateCosts   prob > (uchar)(0.8 * 254) -> 254, prob < (uchar)(0.2 * 254) -> 0.
-"""
+"""kernels/range_sensor.py against range_sensor_layer 0.5.0's formulas, written out in plain
+Python in range_sensor_reference.py (see its docstring for the formulas)."""
 
 import math
 
@@ -21,57 +8,16 @@ import pytest
 
 from costmap_2d_py.kernels import range_sensor as rs
 
+from range_sensor_reference import ref_cell_cost, ref_cone, ref_delta, ref_gamma, ref_normalize, ref_sensor_model
+
 RES = 0.05
 PHI_V = 1.2
 FOV = 0.5
 MAX_ANGLE = FOV / 2
 
 
-# -- the reference's formulas, independently -----------------------------------------------
-def ref_gamma(theta, max_angle=MAX_ANGLE):
-    if abs(theta) > max_angle:
-        return 0.0
-    return 1.0 - (theta / max_angle) * (theta / max_angle)
-
-
-def ref_delta(phi, phi_v=PHI_V):
-    return 1.0 - (1.0 + math.tanh(2.0 * (phi - phi_v))) / 2.0
-
-
-def ref_sensor_model(r, phi, theta, max_angle=MAX_ANGLE, phi_v=PHI_V, res=RES):
-    lam = ref_delta(phi, phi_v) * ref_gamma(theta, max_angle)
-    if 0.0 <= phi < r - 2.0 * res * r:
-        return (1.0 - lam) * 0.5
-    if phi < r - res * r:
-        u = (phi - (r - 2.0 * res * r)) / (res * r)
-        return lam * 0.5 * (u * u) + (1.0 - lam) * 0.5
-    if phi < r + res * r:
-        j = (r - phi) / (res * r)
-        return lam * ((1.0 - 0.5 * (j * j)) - 0.5) + 0.5
-    return 0.5
-
-
-def ref_bayes_cost(prior_cost, sensor):
-    p = prior_cost / 254.0
-    occ = sensor * p
-    free = (1.0 - sensor) * (1.0 - p)
-    return int(occ / (occ + free) * 254.0)
-
-
-def ref_normalize(angle):
-    a = math.fmod(angle + math.pi, 2.0 * math.pi)
-    return a + math.pi if a <= 0.0 else a - math.pi
-
-
 def ref_cell_update(grid, res, ox, oy, axis, r, mx, my, clear=False):
-    """The expected cost of cell (mx, my) after one update_cell of the reference."""
-    wx = (mx + 0.5) * res
-    wy = (my + 0.5) * res
-    dx, dy = wx - ox, wy - oy
-    theta = ref_normalize(math.atan2(dy, dx) - axis)
-    phi = math.sqrt(dx * dx + dy * dy)
-    sensor = 0.0 if clear else ref_sensor_model(r, phi, theta)
-    return ref_bayes_cost(int(grid[my, mx]), sensor)
+    return ref_cell_cost(int(grid[my, mx]), res, (0.0, 0.0), ox, oy, axis, r, mx, my, MAX_ANGLE, clear)
 
 
 # -- scalar functions ---------------------------------------------------------------------
@@ -81,7 +27,7 @@ def test_gamma_values():
     assert rs.gamma(-MAX_ANGLE / 2, MAX_ANGLE) == 0.75
     assert rs.gamma(MAX_ANGLE * 1.0001, MAX_ANGLE) == 0.0
     for theta in (0.01, -0.1, 0.2, 0.249):
-        assert rs.gamma(theta, MAX_ANGLE) == ref_gamma(theta)
+        assert rs.gamma(theta, MAX_ANGLE) == ref_gamma(theta, MAX_ANGLE)
 
 
 def test_delta_values():
@@ -100,7 +46,7 @@ def test_sensor_model_every_region(r, theta):
     phis = (0.25 * r, r - 1.5 * RES * r, r - 0.5 * RES * r, r, r + 0.5 * RES * r, r + 1.5 * RES * r)
     for phi in phis:
         got = rs.sensor_model(r, phi, theta, MAX_ANGLE, PHI_V, RES)
-        assert got == ref_sensor_model(r, phi, theta), (r, phi, theta)
+        assert got == ref_sensor_model(r, phi, theta, MAX_ANGLE, RES), (r, phi, theta)
     # outside the cone the weight is 0: the free zone says 0.5, as does everything past r + d r
     if abs(theta) > MAX_ANGLE:
         for phi in phis:
@@ -200,18 +146,8 @@ def test_cone_at_an_angle_matches_every_cell_of_the_box():
     ox, oy, axis, r = 0.8, 0.6, 0.7, 1.3
     run_cone(grid, ox, oy, axis, r)
     tx, ty = ox + math.cos(axis) * r, oy + math.sin(axis) * r
-    prior = before.copy()
-    prior[int(ty / RES), int(tx / RES)] = 233
-    corners = [(ox, oy)] + [(ox + math.cos(axis + s * MAX_ANGLE) * r * 1.2, oy + math.sin(axis + s * MAX_ANGLE) * r * 1.2)
-                            for s in (-1, 1)]
-    x0 = max(0, min(int(x / RES) for x, _ in corners))
-    x1 = min(SIZE - 1, max(int(x / RES) for x, _ in corners))
-    y0 = max(0, min(int(y / RES) for _, y in corners))
-    y1 = min(SIZE - 1, max(int(y / RES) for _, y in corners))
     expected = before.copy()
-    for mx in range(x0, x1 + 1):
-        for my in range(y0, y1 + 1):
-            expected[my, mx] = ref_cell_update(prior, RES, ox, oy, math.atan2(ty - oy, tx - ox), r, mx, my)
+    ref_cone(expected, RES, (0.0, 0.0), ox, oy, tx, ty, r, MAX_ANGLE)
     np.testing.assert_array_equal(grid, expected)
 
 
