@@ -417,7 +417,7 @@ def documented_value(text):
 def reconfigure_fields():
     """section -> {name: (default, min, max)} from the code's own cfg tables."""
     from costmap_2d_py.host import InMemoryHost
-    from costmap_2d_py.layers import inflation_layer, voxel_layer
+    from costmap_2d_py.layers import inflation_layer, range_sensor_layer, voxel_layer
     from costmap_2d_py.layers.obstacle_layer import ObstacleLayer
     from costmap_2d_py.ros.reconfigure import COSTMAP_2D_FIELDS
 
@@ -430,6 +430,7 @@ def reconfigure_fields():
         "Obstacle layer": {n: (d, None, None) for n, d in obstacle_defaults.items()},
         "Voxel layer": {n: (d, lo, hi) for n, (_, d, lo, hi) in voxel_layer.CONFIG_FIELDS.items()},
         "Inflation layer": dict(inflation_layer._CONFIG),
+        "Range sensor layer": {n: (d, lo, hi) for n, _, d, lo, hi in range_sensor_layer.CONFIG_FIELDS},
     }
 
 
@@ -449,7 +450,7 @@ def test_documented_reconfigure_defaults_and_ranges_are_the_codes():
             if bounds.group(2):
                 assert float(bounds.group(2)) == high, "%s %s: max" % (section, name)
         checked += 1
-    assert checked == 11 + 1 + 4 + 9 + 4
+    assert checked == 11 + 1 + 4 + 9 + 4 + 7
 
 
 def test_documented_static_layer_defaults_are_the_codes():
@@ -482,6 +483,7 @@ SECTION_MODULES = {
     "Obstacle layer": ["layers/obstacle_layer.py"],
     "Voxel layer": ["layers/voxel_layer.py"],
     "Inflation layer": ["layers/inflation_layer.py"],
+    "Range sensor layer": ["layers/range_sensor_layer.py"],
 }
 
 
