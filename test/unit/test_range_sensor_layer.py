@@ -486,3 +486,48 @@ def test_layer_fields_are_the_cfgs():
     assert ours == REFERENCE_CFG
     node, _, layer = make_layer()
     assert layer.read_reconfigure_params() == {f[0]: f[2] for f in REFERENCE_CFG}
+
+
+# -- locks ---------------------------------------------------------------------------------------------
+def test_reconfigure_waits_for_the_update_cycle():
+    """A reconfigure takes the master grid's mutex (held by LayeredCostmap.update_map for both
+    passes), so a new threshold cannot land between the bounds and the cost pass."""
+    import threading
+
+    node, layers, layer = make_layer()
+    started, done = threading.Event(), threading.Event()
+
+    def request():
+        started.set()
+        layer.reconfigure({"mark_threshold": 0.5})
+        done.set()
+
+    with layers.get_costmap().get_mutex():  # as during update_map
+        worker = threading.Thread(target=request)
+        worker.start()
+        started.wait()
+        assert not done.wait(0.2)
+        assert layer.mark_threshold == 0.8
+    worker.join()
+    assert done.is_set() and layer.mark_threshold == 0.5
+
+
+def test_readings_arriving_during_a_bounds_pass_wait_for_the_next():
+    node, layers, layer = make_layer()
+    cycle(layers)
+    seen = []
+    original = layer.process_variable_range_msg
+
+    def processing(topic, reading):
+        # a message that arrives while the buffer is being applied
+        if not seen:
+            node.root.publish("/sonar", range_msg(1.0))
+        seen.append(reading)
+        original(topic, reading)
+
+    layer._process = processing
+    node.root.publish("/sonar", range_msg(1.0))
+    layer.update_bounds(0, 0, 0, *EMPTY)
+    assert len(seen) == 1 and layer.buffered_readings == 1
+    layer.update_bounds(0, 0, 0, *EMPTY)
+    assert len(seen) == 2 and layer.buffered_readings == 2
