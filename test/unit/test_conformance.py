@@ -9,8 +9,8 @@ import zlib
 import numpy as np
 import pytest
 
-from costmap_2d_py.ros import replay
 from costmap_2d_py.sensor_data import stamp_to_nsec
+from costmap_2d_py.tools import replay
 
 DATA = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data", "conformance")
 CASES = ["static_only", "local_laser", "voxel_cloud", "pre_hydro", "range_sonar_ring"]
