@@ -531,3 +531,40 @@ def test_readings_arriving_during_a_bounds_pass_wait_for_the_next():
     assert len(seen) == 1 and layer.buffered_readings == 1
     layer.update_bounds(0, 0, 0, *EMPTY)
     assert len(seen) == 2 and layer.buffered_readings == 2
+
+
+def test_start_up_compiles_what_the_readings_use(monkeypatch):
+    """warm_up_kernels (run by on_initialize) passes the argument types (as numba types them)
+    that the layer's own calls pass, so a reading, the cost pass and decay need no new
+    compilation after start-up."""
+    import numba
+
+    from costmap_2d_py.kernels import range_sensor as kernels
+    from costmap_2d_py.layers import range_sensor_layer
+
+    calls = {}
+
+    def recording(name):
+        original = getattr(kernels, name)
+
+        def call(*args):
+            calls.setdefault(name, []).append(tuple(numba.typeof(a) for a in args))
+            return original(*args)
+        return call
+
+    for name in ("update_cone", "update_costs_thresholded", "remove_outdated"):
+        monkeypatch.setattr(kernels, name, recording(name))
+    range_sensor_layer.warm_up_kernels()
+    warm = {name: set(types) for name, types in calls.items()}
+    assert set(warm) == {"update_cone", "update_costs_thresholded", "remove_outdated"}
+    calls.clear()
+    node, layers, layer = make_layer({"use_decay": True, "clear_on_max_reading": True})
+    calls.clear()  # leave out on_initialize's own warm-up
+    cycle(layers)
+    node.root.publish("/sonar", range_msg(1.0))
+    node.root.publish("/sonar", range_msg(MAX_RANGE))  # a clearing reading
+    cycle(layers)
+    assert layer.buffered_readings == 0 and np.any(layer.costmap != 127)
+    assert set(calls) == set(warm)
+    for name, types in calls.items():
+        assert set(types) <= warm[name], name

@@ -103,6 +103,19 @@ def _transform_point(transform, x):
     return out_x, out_y
 
 
+def warm_up_kernels():
+    """Call the kernels once on a one-cell grid, with the argument types the layer passes,
+    so that their compilation (or their load from numba's cache) happens at start-up, not
+    in the first update cycle that has a reading. Changes nothing."""
+    grid = np.full(1, 127, dtype=np.uint8)
+    master = np.full(1, 255, dtype=np.uint8)
+    _kernels.update_cone(grid, 1, 1, 0.0, 0.0, 1.0, 0.5, 0.5, 0.5, 0.5, 0.0, 0.25, 1.2, 1.0, False, False,
+                         np.zeros(0, dtype=np.float64), 0.0, 203, 50, 0.0, 0.0, 0.0, 0.0)
+    _kernels.update_costs_thresholded(master, grid, 1, 0, 0, 1, 1, 203, 50)
+    _kernels.remove_outdated(grid, np.full(1, np.nan), 0.0)
+    _kernels.to_cost(0.5)
+
+
 class RangeSensorLayer(CostmapLayer):
     """range_sensor_layer::RangeSensorLayer.
 
@@ -152,6 +165,7 @@ class RangeSensorLayer(CostmapLayer):
         self.current = True
         self.buffered_readings = 0
         self.last_reading_time_ns = self._now_ns()
+        warm_up_kernels()
         self.default_value = int(_kernels.to_cost(0.5))
         self.match_size()
         self.min_x = self.min_y = -DBL_MAX
