@@ -279,4 +279,3 @@ def update_costs_thresholded(master, layer, span, min_i, min_j, max_i, max_j, ma
                     if old == _NO_INFORMATION or old < current:
                         master[it] = current
             it += 1
-
