@@ -132,7 +132,9 @@ def _triangle_area(x1, y1, x2, y2, x3, y3):
 @numba.njit(cache=True, nogil=True)
 def _loop_end(upper, size):
     """Last index of `for (unsigned x = lo; x <= (unsigned) upper; x++)` that
-    can pass worldToMap: a negative upper end wraps to a huge unsigned one."""
+    can pass worldToMap: a negative upper end wraps to a huge unsigned one, so
+    the reference visits every cell up to the map's edge (slowly; for -1 it
+    never stops, as x <= UINT_MAX always holds)."""
     end = upper if upper >= 0 else upper + _TWO_POW_32
     return min(end, size - 1)
 
