@@ -29,8 +29,8 @@ noetic) rule for rule:
   after each pass the layer's box restarts at min = DBL_MAX,
   max = DBL_MIN (the smallest positive double, not -DBL_MAX: later
   versions fixed this), so from the second pass on the upper bounds the
-  layer reports never fall below DBL_MIN: every window reaches x = 0 and
-  y = 0 (readings or not);
+  layer reports are never below 0 (readings or not): a window that holds
+  anything reaches up to x = 0 and y = 0;
 * the cost pass writes LETHAL_OBSTACLE where the probability cost is above
   to_cost(mark_threshold), FREE_SPACE where it is below
   to_cost(clear_threshold), over an unknown or lower master cost only;
@@ -50,7 +50,10 @@ transformed gets one throttled line naming its topic, field and value. It
 is otherwise handled exactly as the reference handles it (a NaN reading of
 a VARIABLE sensor is processed as the C++ processes it: it changes no
 cell, but it counts as a reading and replaces the bounds gathered so far
-in the pass with NaN, which the master then ignores).
+in the pass with NaN, which the master then ignores). The reference's
+per-cell ROS_DEBUG lines are not reproduced. The kernels are compiled (or
+loaded from numba's cache) at start-up, not in the first cycle that has a
+reading.
 """
 
 import sys
