@@ -456,16 +456,22 @@ def cfg_file_fields(path):
 
     kinds = {"bool_t": "bool", "double_t": "double", "int_t": "int", "str_t": "str"}
     unbounded = {"bool": (False, True), "double": (-math.inf, math.inf)}
+    def constant(node):
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
+            return -constant(node.operand)
+        assert isinstance(node, ast.Constant), ast.dump(node)
+        return node.value
+
     fields = []
     for node in ast.walk(ast.parse(open(path).read())):
         if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr == "add":
             args = node.args
             kind = kinds[args[1].id]
-            values = [ast.literal_eval(a) for a in args[4:7]]
+            values = [constant(a) for a in args[4:7]]
             default = values[0]
             low = values[1] if len(values) > 1 else unbounded[kind][0]
             high = values[2] if len(values) > 2 else unbounded[kind][1]
-            fields.append((ast.literal_eval(args[0]), kind, default, low, high))
+            fields.append((constant(args[0]), kind, default, low, high))
     return tuple(fields)
 
 
