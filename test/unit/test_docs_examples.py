@@ -530,6 +530,7 @@ def documented_parameters_as_read():
     from costmap_2d_py.layered_costmap import LayeredCostmap
     from costmap_2d_py.layers.inflation_layer import InflationLayer
     from costmap_2d_py.layers.obstacle_layer import ObstacleLayer
+    from costmap_2d_py.layers.range_sensor_layer import RangeSensorLayer
     from costmap_2d_py.layers.static_layer import StaticLayer
     from costmap_2d_py.layers.voxel_layer import VoxelLayer
     from costmap_2d_py.ros import node
@@ -566,6 +567,8 @@ def documented_parameters_as_read():
     found["Voxel layer"] = {0: (ns, reads, context)}
     ns, reads, context, _ = layer_reads(InflationLayer)
     found["Inflation layer"] = {0: (ns, reads, context)}
+    ns, reads, context, _ = layer_reads(RangeSensorLayer)
+    found["Range sensor layer"] = {0: (ns, reads, dict(context, **{'`["/sonar"]`': ["/sonar"]}))}
     return found
 
 
