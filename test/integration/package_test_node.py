@@ -42,9 +42,11 @@ EXPECTED_PLUGINS = {
     "costmap_2d::ObstacleLayer": "costmap_2d_py.layers.obstacle_layer.ObstacleLayer",
     "costmap_2d::VoxelLayer": "costmap_2d_py.layers.voxel_layer.VoxelLayer",
     "costmap_2d::InflationLayer": "costmap_2d_py.layers.inflation_layer.InflationLayer",
+    "costmap_2d_py::RangeSensorLayer": "costmap_2d_py.layers.range_sensor_layer.RangeSensorLayer",
+    "range_sensor_layer::RangeSensorLayer": "costmap_2d_py.layers.range_sensor_layer.RangeSensorLayer",
 }
 
-# Defaults, minima and maxima of costmap_2d's cfg files (noetic); None where
+# Defaults, minima and maxima of costmap_2d's cfg files (noetic) and range_sensor_layer's; None where
 # the reference sets no limit (dynamic_reconfigure then uses +-inf or the
 # int32 range).
 INF = float("inf")
@@ -88,6 +90,16 @@ REFERENCE_CFG = {
         "unknown_threshold": (15, 0, 16),
         "mark_threshold": (0, 0, 16),
         "combination_method": (1, 0, 2),
+    },
+    # range_sensor_layer 0.5.0's cfg/RangeSensorLayer.cfg
+    "RangeSensorLayerConfig": {
+        "enabled": (True, False, True),
+        "phi": (1.2, -INF, INF),
+        "inflate_cone": (1.0, 0.0, 1.0),
+        "no_readings_timeout": (0.0, 0.0, INF),
+        "clear_threshold": (0.2, 0.0, 1.0),
+        "mark_threshold": (0.8, 0.0, 1.0),
+        "clear_on_max_reading": (False, False, True),
     },
 }
 
