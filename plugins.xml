@@ -1,6 +1,7 @@
 <!-- Layers this package provides, in pluginlib's class_loader manifest format.
-     "type" is the Python module path and class; the costmap_2d:: (and
-     range_sensor_layer::) names are aliases so that unchanged costmap_2d
+     "type" is the Python module path and class; the costmap_2d:: (and, for
+     Nav2's layers, nav2_costmap_2d::; for the range sensor layer,
+     range_sensor_layer::) names are aliases so that unchanged
      YAML files load these classes. -->
 <class_libraries>
   <library path="costmap_2d_py">
@@ -54,6 +55,38 @@
            type="costmap_2d_py.layers.range_sensor_layer.RangeSensorLayer"
            base_class_type="costmap_2d_py::Layer">
       <description>Alias of costmap_2d_py::RangeSensorLayer under the C++ range_sensor_layer name.</description>
+    </class>
+
+    <class name="costmap_2d_py::DenoiseLayer"
+           type="costmap_2d_py.layers.denoise_layer.DenoiseLayer"
+           base_class_type="costmap_2d_py::Layer">
+      <description>Removes groups of obstacle cells smaller than minimal_group_size from the master grid (Nav2's DenoiseLayer).</description>
+    </class>
+    <class name="costmap_2d_py::KeepoutFilter"
+           type="costmap_2d_py.filters.keepout_filter.KeepoutFilter"
+           base_class_type="costmap_2d_py::Layer">
+      <description>Writes the occupied cells of a filter mask into the master grid (Nav2's KeepoutFilter).</description>
+    </class>
+    <class name="costmap_2d_py::SpeedFilter"
+           type="costmap_2d_py.filters.speed_filter.SpeedFilter"
+           base_class_type="costmap_2d_py::Layer">
+      <description>Publishes the speed limit of the filter mask cell under the robot (Nav2's SpeedFilter).</description>
+    </class>
+
+    <class name="nav2_costmap_2d::DenoiseLayer"
+           type="costmap_2d_py.layers.denoise_layer.DenoiseLayer"
+           base_class_type="costmap_2d_py::Layer">
+      <description>Alias of costmap_2d_py::DenoiseLayer under the Nav2 name.</description>
+    </class>
+    <class name="nav2_costmap_2d::KeepoutFilter"
+           type="costmap_2d_py.filters.keepout_filter.KeepoutFilter"
+           base_class_type="costmap_2d_py::Layer">
+      <description>Alias of costmap_2d_py::KeepoutFilter under the Nav2 name.</description>
+    </class>
+    <class name="nav2_costmap_2d::SpeedFilter"
+           type="costmap_2d_py.filters.speed_filter.SpeedFilter"
+           base_class_type="costmap_2d_py::Layer">
+      <description>Alias of costmap_2d_py::SpeedFilter under the Nav2 name.</description>
     </class>
   </library>
 </class_libraries>

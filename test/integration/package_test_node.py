@@ -44,6 +44,13 @@ EXPECTED_PLUGINS = {
     "costmap_2d::InflationLayer": "costmap_2d_py.layers.inflation_layer.InflationLayer",
     "costmap_2d_py::RangeSensorLayer": "costmap_2d_py.layers.range_sensor_layer.RangeSensorLayer",
     "range_sensor_layer::RangeSensorLayer": "costmap_2d_py.layers.range_sensor_layer.RangeSensorLayer",
+    # Nav2's layer and costmap filters, under this package's and Nav2's names
+    "costmap_2d_py::DenoiseLayer": "costmap_2d_py.layers.denoise_layer.DenoiseLayer",
+    "costmap_2d_py::KeepoutFilter": "costmap_2d_py.filters.keepout_filter.KeepoutFilter",
+    "costmap_2d_py::SpeedFilter": "costmap_2d_py.filters.speed_filter.SpeedFilter",
+    "nav2_costmap_2d::DenoiseLayer": "costmap_2d_py.layers.denoise_layer.DenoiseLayer",
+    "nav2_costmap_2d::KeepoutFilter": "costmap_2d_py.filters.keepout_filter.KeepoutFilter",
+    "nav2_costmap_2d::SpeedFilter": "costmap_2d_py.filters.speed_filter.SpeedFilter",
 }
 
 # Defaults, minima and maxima of costmap_2d's cfg files (noetic) and range_sensor_layer's; None where

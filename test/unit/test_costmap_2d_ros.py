@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from costmap_2d_py import cost_values
+from costmap_2d_py import footprint as footprint_module
 from costmap_2d_py.host import (
     ConnectivityException,
     ExtrapolationException,
@@ -28,10 +29,18 @@ from costmap_2d_py.host import (
     yaw_to_quaternion,
 )
 from costmap_2d_py.layer import Layer
+from costmap_2d_py.layers.inflation_layer import InflationLayer
+from costmap_2d_py.layers.obstacle_layer import ObstacleLayer
+from costmap_2d_py.layers.static_layer import StaticLayer
+from costmap_2d_py.observation import Observation
 from costmap_2d_py.ros import reconfigure
 from costmap_2d_py.host import quaternion_to_yaw
 from costmap_2d_py.ros.costmap_2d_ros import Costmap2DROS, duration_ns, pose_from_transform
 from costmap_2d_py.ros.plugin_loader import ClassLoader, PluginError
+
+import interleave
+from costmap_test_helpers import ten_by_ten_map
+from interleave import PausePoint, WatchedRLock
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 F32 = lambda v: float(np.float32(v))  # noqa: E731  a double stored in a C++ float
@@ -663,3 +672,294 @@ def test_zero_update_frequency_runs_no_loop_and_start_returns():
         assert host.publication("/costmap_node/costmap/footprint").messages == []
     finally:
         cm.shutdown()
+
+
+# --------------------------------------------------------------------------
+# Races (issue 13.2): each test holds one thread at the critical point and
+# lets the conflicting one run; see interleave.py. The locks and their order
+# are in costmap_2d_ros.py's module docstring.
+
+
+def _update_threads(costmap):
+    return [t for t in threading.enumerate() if t.name == "%s_map_update" % costmap.name and t.is_alive()]
+
+
+def test_reconfigure_waiting_on_shutdown_does_not_restart_the_update_loop(monkeypatch):
+    """A reconfigure that waits for the configuration lock while shutdown()
+    stops the loop must not start the loop again once it gets the lock."""
+    RecordingLayer.instances = []
+    cm, host = make_costmap({"plugins": [{"name": "rec", "type": "recording"}], "update_frequency": 5.0},
+                            update_loop=True)
+    assert cm._update_thread is not None
+    lock = cm._configuration_lock = WatchedRLock()
+    stop_loop = cm._stop_update_loop
+    waiting = []
+
+    def stop_with_a_reconfigure_waiting():
+        # shutdown() holds the configuration lock here; a reconfigure request arrives
+        if not waiting and threading.current_thread() is threading.main_thread():
+            request = interleave.start(lambda: cm.update_configuration({"transform_tolerance": 0.5}),
+                                       "reconfigure request")
+            waiting.append(request)
+            assert lock.wait_blocked_or_done(request), "the reconfigure did not wait for shutdown's lock"
+        stop_loop()
+
+    monkeypatch.setattr(cm, "_stop_update_loop", stop_with_a_reconfigure_waiting)
+    try:
+        cm.shutdown()
+        waiting[0].finish()
+        assert cm._update_thread is None and _update_threads(cm) == [], \
+            "the reconfigure restarted the update loop after shutdown"
+    finally:
+        stop_loop()
+
+
+def _polygon_message(points):
+    return NS(points=[NS(x=float(x), y=float(y), z=0.0) for x, y in points])
+
+
+def test_footprint_message_during_a_padding_reconfigure_is_kept(monkeypatch):
+    """A footprint from the topic that lands while a padding reconfigure
+    re-pads the current footprint must not be lost to the old one."""
+    RecordingLayer.instances = []
+    cm, _ = make_costmap({"plugins": [{"name": "rec", "type": "recording"}], "footprint_padding": 0.0,
+                          "footprint": "[[0.3, 0.2], [-0.3, 0.2], [-0.3, -0.2], [0.3, -0.2]]"})
+    cm._configuration_lock = lock = WatchedRLock()
+    new = np.array([[0.5, 0.25], [-0.5, 0.25], [-0.5, -0.25], [0.5, -0.25]])
+    padding = F32(0.1)
+    pause = PausePoint()
+    real_pad = footprint_module.pad_footprint
+
+    def pad(points, amount):
+        # the reconfigure has read the footprint it re-pads: hold it here
+        if threading.current_thread().name == "padding reconfigure" and amount == padding:
+            pause.reached()
+        return real_pad(points, amount)
+
+    monkeypatch.setattr(footprint_module, "pad_footprint", pad)
+    request = interleave.start(lambda: cm.update_configuration({"footprint_padding": 0.1}), "padding reconfigure")
+    pause.wait_arrived(request)
+    message = interleave.start(lambda: cm.set_unpadded_robot_footprint_polygon(_polygon_message(new)),
+                               "footprint message")
+    lock.wait_blocked_or_done(message)
+    pause.release()
+    request.finish()
+    message.finish()
+
+    expected = np.sign(new) * (np.abs(new) + padding)  # every coordinate moved `padding` off the axes
+    np.testing.assert_array_equal(cm.get_unpadded_robot_footprint(), new)
+    np.testing.assert_array_equal(cm.get_robot_footprint(), expected)
+    np.testing.assert_array_equal(cm.get_layered_costmap().get_footprint(), expected)
+
+
+class FootprintRecordingLayer(RecordingLayer):
+    """Keeps the footprint the cost pass of the last cycle saw."""
+
+    def update_costs(self, master_grid, min_i, min_j, max_i, max_j):
+        self.cycle_footprint = self.get_footprint().copy()
+
+
+def test_published_footprint_is_the_one_the_cycle_used(monkeypatch):
+    """A footprint message that arrives during an update cycle applies from
+    the next cycle on; the cycle publishes the footprint its layers used."""
+    RecordingLayer.instances = []
+    cm, host = make_costmap({"plugins": [{"name": "rec", "type": "fp"}], "footprint_padding": 0.0,
+                             "footprint": "[[0.3, 0.2], [-0.3, 0.2], [-0.3, -0.2], [0.3, -0.2]]"},
+                            loader=FakeLoader(fp=FootprintRecordingLayer))
+    layer = RecordingLayer.instances[-1]
+    before = cm.get_robot_footprint()
+    master = cm.get_costmap()
+    master._access = mutex = WatchedRLock()
+    pause = PausePoint()
+    real_reset = master.reset_map
+
+    def reset_between_the_passes(*window):
+        if threading.current_thread().name == "update cycle":
+            pause.reached()
+        return real_reset(*window)
+
+    monkeypatch.setattr(master, "reset_map", reset_between_the_passes)
+    cycle = interleave.start(cm.update_map, "update cycle")
+    pause.wait_arrived(cycle)
+    message = interleave.start(
+        lambda: cm.set_unpadded_robot_footprint_polygon(_polygon_message([[0.5, 0.25], [-0.5, 0.25], [-0.5, -0.25]])),
+        "footprint message")
+    mutex.wait_blocked_or_done(message)
+    pause.release()
+    assert cycle.finish() is True
+    message.finish()
+
+    np.testing.assert_array_equal(layer.cycle_footprint, before)
+    x, y, yaw, _ = cm.get_robot_pose()
+    published = host.publication("/costmap_node/costmap/footprint").messages[-1]
+    points = np.array([(p.x, p.y) for p in published.polygon.points], dtype=np.float32)
+    np.testing.assert_array_equal(points, footprint_module.transform_footprint_polygon(x, y, yaw, layer.cycle_footprint))
+
+
+class SnapshotLayer(RecordingLayer):
+    """Last in the plugin list: keeps the master grid as each cycle leaves it."""
+
+    def update_costs(self, master_grid, min_i, min_j, max_i, max_j):
+        self.snapshot = master_grid.costmap.copy()
+
+
+def _pause_between_the_passes(monkeypatch, master, thread_name):
+    """Hold the thread called `thread_name` where LayeredCostmap.update_map
+    has run every bounds pass and not yet reset the window for the cost pass."""
+    pause = PausePoint()
+    real_reset = master.reset_map
+
+    def reset_map(*window):
+        if threading.current_thread().name == thread_name:
+            pause.reached()
+        return real_reset(*window)
+
+    monkeypatch.setattr(master, "reset_map", reset_map)
+    return pause
+
+
+def test_reset_layers_lands_between_two_update_cycles(monkeypatch):
+    """reset_layers() resets the master grid and every layer with no update
+    cycle in between: a cycle that starts meanwhile waits, and merges what
+    its own bounds pass marked."""
+    RecordingLayer.instances = []
+    cm, _ = make_costmap({"plugins": [{"name": "obstacles", "type": "obstacle"}, {"name": "probe", "type": "probe"}]},
+                         loader=FakeLoader(obstacle=ObstacleLayer, probe=SnapshotLayer))
+    obstacles, probe = cm.get_layered_costmap().get_plugins()
+    # a point 2 m right of and 2 m above the robot (at (1, 2)): cell (60, 80) of the 0.05 m grid
+    obstacles.add_static_observation(Observation((1.0, 2.0, 0.5), [[3.01, 4.01, 0.5]], 10.0, 10.0), True, False)
+    master = cm.get_costmap()
+    master._access = mutex = WatchedRLock()
+    # reset_layers is held once the master grid is reset, before the layers are
+    reset_pause = PausePoint()
+    real_reset = master.reset_map
+
+    def reset_map(*window):
+        real_reset(*window)
+        if threading.current_thread().name == "reset_layers":
+            reset_pause.reached()
+
+    monkeypatch.setattr(master, "reset_map", reset_map)
+    reset = interleave.start(cm.reset_layers, "reset_layers")
+    reset_pause.wait_arrived(reset)
+    # a cycle starts: it runs its bounds pass (then is held before the cost
+    # pass), or it waits for the mutex reset_layers holds
+    cycle_pause = PausePoint()
+    probe.update_bounds = lambda *args: (cycle_pause.reached(), RecordingLayer.update_bounds(probe, *args))[1]
+    cycle = interleave.start(cm.update_map, "update cycle")
+    interleave.wait_for_one(held_in_the_cycle=lambda: cycle_pause.arrived,
+                            waiting_for_the_mutex=lambda: mutex.is_waiting(cycle))
+    reset_pause.release()
+    reset.finish()
+    cycle_pause.release()
+    assert cycle.finish() is True
+
+    assert probe.snapshot[80, 60] == cost_values.LETHAL_OBSTACLE, \
+        "the obstacle layer was reset between the bounds and the cost pass"
+    assert int(np.count_nonzero(probe.snapshot == cost_values.LETHAL_OBSTACLE)) == 1
+    assert obstacles.costmap[80, 60] == cost_values.LETHAL_OBSTACLE
+
+
+class _LayerServers:
+    """Stands in for RosHost.reconfigure_server: the costmap's own cfg is
+    served as on an offline host; a layer's callback is kept, to be called
+    as the dynamic_reconfigure server's thread calls it."""
+
+    def __init__(self):
+        self.callbacks = {}
+
+    def install(self, monkeypatch):
+        servers = self
+
+        def reconfigure_server(host, cfg_name, callback):
+            if cfg_name == "Costmap2D":
+                return reconfigure.ParamReconfigure(reconfigure.COSTMAP_2D_FIELDS, host, callback)
+            servers.callbacks[host.namespace.rsplit("/", 1)[-1]] = callback
+            return NS(shutdown=lambda: None)
+
+        monkeypatch.setattr(InMemoryHost, "reconfigure_server", reconfigure_server, raising=False)
+
+
+_OBSTACLE_POINT = Observation((1.0, 2.0, 0.5), [[3.01, 4.01, 0.5]], 10.0, 10.0)
+
+
+def _layered_costmap_for(kind):
+    """(costmap params, loader) of a costmap whose layer `kind` is reconfigured."""
+    # the obstacle layer's point and the footprint give every cycle a window
+    plugins = {"obstacle": ["obstacles"], "inflation": ["obstacles", "inflation"],
+               "static": ["static", "obstacles"]}[kind]
+    types = {"obstacles": "obstacle", "inflation": "inflation", "static": "static"}
+    params = {"plugins": [{"name": name, "type": types[name]} for name in plugins]}
+    return params, FakeLoader(obstacle=ObstacleLayer, inflation=InflationLayer, static=StaticLayer)
+
+
+def _costmap_with_layer_servers(kind, servers):
+    params, loader = _layered_costmap_for(kind)
+    host = make_host(params)
+    host.publish("/map", ten_by_ten_map(), latch=True)
+    cm = Costmap2DROS("costmap", host, plugin_loader=loader)
+    for plugin in cm.get_layered_costmap().get_plugins():
+        if isinstance(plugin, ObstacleLayer):
+            plugin.add_static_observation(_OBSTACLE_POINT, True, False)
+    return cm, dict(servers.callbacks)
+
+
+@pytest.mark.parametrize("kind, layer_name, change", [
+    ("obstacle", "obstacles", {"enabled": False}),
+    ("inflation", "inflation", {"inflation_radius": 1.0, "cost_scaling_factor": 1.0}),
+    ("static", "static", {"enabled": False}),
+])
+def test_layer_reconfigure_lands_between_two_update_cycles(monkeypatch, kind, layer_name, change):
+    """A layer's dynamic_reconfigure request that arrives during an update
+    cycle takes effect from the next cycle: the cycle in progress gives the
+    grid of the configuration it began with (an undisturbed costmap's)."""
+    servers = _LayerServers()
+    servers.install(monkeypatch)
+    reference, reference_callbacks = _costmap_with_layer_servers(kind, servers)
+    cm, callbacks = _costmap_with_layer_servers(kind, servers)
+    assert reference.update_map() and cm.update_map()  # a first cycle, undisturbed
+
+    master = cm.get_costmap()
+    master._access = mutex = WatchedRLock()
+    pause = _pause_between_the_passes(monkeypatch, master, "update cycle")
+    cycle = interleave.start(cm.update_map, "update cycle")
+    pause.wait_arrived(cycle)
+    request = interleave.start(lambda: callbacks[layer_name](dict(change)), "%s reconfigure" % layer_name)
+    mutex.wait_blocked_or_done(request)
+    pause.release()
+    assert cycle.finish() is True
+    request.finish()
+
+    assert reference.update_map()
+    np.testing.assert_array_equal(master.costmap.astype(int), reference.get_costmap().costmap.astype(int),
+                                  err_msg="the %s reconfigure landed inside the update cycle" % layer_name)
+    # and the next cycle has the new configuration, as if it had come between the two
+    reference_callbacks[layer_name](dict(change))
+    assert reference.update_map() and cm.update_map()
+    np.testing.assert_array_equal(master.costmap.astype(int), reference.get_costmap().costmap.astype(int))
+
+
+@pytest.mark.parametrize("call", ["pause", "stop"])
+def test_pause_or_stop_during_a_cycle_takes_effect_after_it(monkeypatch, call):
+    """pause() / stop() that come during an update cycle land after it: the
+    cycle in flight cannot mark the costmap initialized again, so a later
+    resume() / start() waits for a cycle of its own, and stop() does not
+    deactivate a layer in the middle of a cycle."""
+    RecordingLayer.instances = []
+    cm, _ = make_costmap({"plugins": [{"name": "rec", "type": "recording"}]})
+    layer = RecordingLayer.instances[-1]
+    master = cm.get_costmap()
+    master._access = mutex = WatchedRLock()
+    pause = _pause_between_the_passes(monkeypatch, master, "update cycle")
+    cycle = interleave.start(cm.update_map, "update cycle")
+    pause.wait_arrived(cycle)
+    request = interleave.start(getattr(cm, call), call)
+    mutex.wait_blocked_or_done(request)
+    calls_in_the_cycle = list(layer.calls)
+    pause.release()
+    assert cycle.finish() is True
+    request.finish()
+
+    assert "deactivate" not in calls_in_the_cycle
+    assert cm.initialized is False, "the cycle in flight marked the %sd costmap initialized" % call
+    assert cm.update_map() is False

@@ -13,14 +13,15 @@ Follows costmap_2d::VoxelLayer (noetic) rule for rule:
   unknown_threshold + (16 - z_voxels): a column always has 16 "unknown"
   bits, the ones above z_voxels included;
 * marking: a point is dropped when higher than max_obstacle_height, not
-  nearer its sensor than obstacle_range, or outside the grid (a point below
+  nearer its sensor than obstacle_range, nearer than Nav2's
+  obstacle_min_range (0 by default), or outside the grid (a point below
   origin_z counts in the bottom voxel); its voxel is marked, and when the
   column then holds more than mark_threshold marked voxels the 2D cell
   becomes LETHAL and the bounds grow to the point;
 * clearing: from the sensor origin (which must lie inside the 3D grid) to
   each point, stopped two cells short of it and clipped to [origin_z,
   max_obstacle_height - 0.01] and to the map's x / y extent, the voxels are
-  cleared; a column left with at most mark_threshold marked voxels becomes
+  cleared (from Nav2's raytrace_min_range on, 0 by default); a column left with at most mark_threshold marked voxels becomes
   FREE_SPACE, or NO_INFORMATION when it has more unknown voxels than the
   threshold allows;
 * a rolling window moves the voxel columns with the 2D cells;
@@ -147,8 +148,11 @@ class VoxelLayer(ObstacleLayer):
         self.match_size()
 
     def match_size(self):
-        ObstacleLayer.match_size(self)
-        self.voxel_grid.resize(self.size_x, self.size_y, self.size_z)
+        # Both grids under the layer's mutex: whoever takes it (clear_non_lethal,
+        # the kernels' callers) sees them the same size.
+        with self.get_mutex():
+            ObstacleLayer.match_size(self)
+            self.voxel_grid.resize(self.size_x, self.size_y, self.size_z)
 
     def reset(self):
         ObstacleLayer.reset(self)
@@ -208,7 +212,8 @@ class VoxelLayer(ObstacleLayer):
                     data, flat, self.size_x, self.size_y, self.voxel_grid.size_z(), obs.cloud, ox, oy, oz,
                     obs.obstacle_range * obs.obstacle_range, float(self.max_obstacle_height),
                     self.origin_x, self.origin_y, float(self.origin_z), self.resolution, float(self.z_resolution),
-                    int(self.mark_threshold), cost_values.LETHAL_OBSTACLE, min_x, min_y, max_x, max_y)
+                    int(self.mark_threshold), cost_values.LETHAL_OBSTACLE, min_x, min_y, max_x, max_y,
+                    obs.obstacle_min_range * obs.obstacle_min_range)
         return min_x, min_y, max_x, max_y
 
     def raytrace_freespace(self, observation, min_x, min_y, max_x, max_y):
@@ -237,7 +242,8 @@ class VoxelLayer(ObstacleLayer):
                 self.origin_x + self.get_size_in_meters_x(), self.origin_y + self.get_size_in_meters_y(),
                 float(self.max_obstacle_height), int(self.unknown_threshold), int(self.mark_threshold),
                 cost_values.FREE_SPACE, cost_values.NO_INFORMATION, float(observation.raytrace_range),
-                int(self.cell_distance(observation.raytrace_range)), min_x, min_y, max_x, max_y, endpoints)
+                int(self.cell_distance(observation.raytrace_range)), min_x, min_y, max_x, max_y, endpoints,
+                int(self.cell_distance(observation.raytrace_min_range)), float(observation.raytrace_min_range))
 
         if publish_clearing_points:
             self._publish_clearing_endpoints(observation, endpoints[:traced])
@@ -320,23 +326,24 @@ class VoxelLayer(ObstacleLayer):
     def clear_non_lethal(self, wx, wy, w_size_x, w_size_y, clear_no_info):
         """In the w_size_x x w_size_y metre window centred on (wx, wy), make
         every cell that is not LETHAL (and, unless clear_no_info, not
-        NO_INFORMATION) FREE_SPACE with an empty voxel column."""
-        if self.world_to_map(wx, wy) is None:
-            return
-        start_x = wx - w_size_x / 2
-        start_y = wy - w_size_y / 2
-        end_x = start_x + w_size_x
-        end_y = start_y + w_size_y
-        start_x = max(self.origin_x, start_x)
-        start_y = max(self.origin_y, start_y)
-        end_x = min(self.origin_x + self.get_size_in_meters_x(), end_x)
-        end_y = min(self.origin_y + self.get_size_in_meters_y(), end_y)
-        start = self.world_to_map(start_x, start_y)
-        end = self.world_to_map(end_x, end_y)
-        if start is None or end is None:
-            return
-        (map_sx, map_sy), (map_ex, map_ey) = start, end
+        NO_INFORMATION) FREE_SPACE with an empty voxel column. The window is
+        found and cleared under the layer's mutex, in one geometry."""
         with self.get_mutex():
+            if self.world_to_map(wx, wy) is None:
+                return
+            start_x = wx - w_size_x / 2
+            start_y = wy - w_size_y / 2
+            end_x = start_x + w_size_x
+            end_y = start_y + w_size_y
+            start_x = max(self.origin_x, start_x)
+            start_y = max(self.origin_y, start_y)
+            end_x = min(self.origin_x + self.get_size_in_meters_x(), end_x)
+            end_y = min(self.origin_y + self.get_size_in_meters_y(), end_y)
+            start = self.world_to_map(start_x, start_y)
+            end = self.world_to_map(end_x, end_y)
+            if start is None or end is None:
+                return
+            (map_sx, map_sy), (map_ex, map_ey) = start, end
             window = (slice(map_sy, map_ey + 1), slice(map_sx, map_ex + 1))
             cells = self.costmap[window]
             columns = self._voxel_data().reshape(self.size_y, self.size_x)[window]

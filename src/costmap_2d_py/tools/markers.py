@@ -24,6 +24,9 @@ import sys
 
 import numpy as np
 
+from costmap_2d_py.tools.voxel_cloud import voxel_statuses
+from costmap_2d_py.voxel_grid import MARKED
+
 # costmap_2d_markers' colour of a MARKED voxel (r, g, b, a)
 MARKED_COLOR = (1.0, 0.0, 0.0, 1.0)
 
@@ -35,16 +38,9 @@ def marked_voxel_centres(data, size_x, size_y, size_z, origin, resolutions):
     origin (x, y, z) and resolutions (x, y, z) in metres. Returns (M, 3)
     float64 in the order costmap_2d_markers emits them (y, then x, then z).
     """
-    size_x, size_y, size_z = int(size_x), int(size_y), int(size_z)
-    columns = np.asarray(data, dtype=np.uint32).reshape(-1)
-    if columns.shape[0] != size_x * size_y:
-        raise ValueError("voxel grid data has %d columns, size_x * size_y = %d" % (columns.shape[0], size_x * size_y))
-    if not 0 <= size_z <= 16:
-        raise ValueError("size_z must be in [0, 16], got %d" % size_z)
-    z = np.arange(size_z, dtype=np.uint32)
-    low = (columns[:, None] >> z[None, :]) & np.uint32(1)
-    high = (columns[:, None] >> (z[None, :] + np.uint32(16))) & np.uint32(1)
-    index, z_index = np.nonzero((low & high).astype(bool))  # row-major: column index, then z
+    size_x = int(size_x)
+    statuses = voxel_statuses(data, size_x, size_y, size_z)
+    index, z_index = np.nonzero(statuses == int(MARKED))  # row-major: column index, then z
     x_index = index % size_x
     y_index = index // size_x
     ox, oy, oz = (float(v) for v in origin)
