@@ -27,6 +27,10 @@ BUILTIN = {
     "VoxelLayer": "costmap_2d_py.layers.voxel_layer.VoxelLayer",
     "InflationLayer": "costmap_2d_py.layers.inflation_layer.InflationLayer",
 }
+# layers of other packages than costmap_2d, under their C++ names: C++ name -> Python type
+OTHER_ALIASES = {
+    "range_sensor_layer::RangeSensorLayer": "costmap_2d_py.layers.range_sensor_layer.RangeSensorLayer",
+}
 # Nav2's layers and filters: costmap_2d_py:: names with nav2_costmap_2d:: aliases
 NAV2 = {
     "DenoiseLayer": "costmap_2d_py.layers.denoise_layer.DenoiseLayer",
@@ -34,7 +38,8 @@ NAV2 = {
     "SpeedFilter": "costmap_2d_py.filters.speed_filter.SpeedFilter",
 }
 OWN_NAMES = sorted(["costmap_2d::" + n for n in BUILTIN] + ["costmap_2d_py::" + n for n in BUILTIN]
-                   + ["nav2_costmap_2d::" + n for n in NAV2] + ["costmap_2d_py::" + n for n in NAV2])
+                   + ["nav2_costmap_2d::" + n for n in NAV2] + ["costmap_2d_py::" + n for n in NAV2]
+                   + list(OTHER_ALIASES) + ["costmap_2d_py::" + n.split("::")[1] for n in OTHER_ALIASES])
 
 
 def write_manifest(directory, classes, root="library", base="costmap_2d_py::Layer", filename=None):
@@ -87,6 +92,18 @@ def test_offline_loader_knows_the_builtin_names():
         assert issubclass(loader.load_class("nav2_costmap_2d::" + short), Layer)
 
 
+@pytest.mark.parametrize("cpp_name", sorted(OTHER_ALIASES))
+def test_other_packages_cpp_names_load_this_packages_layers(cpp_name):
+    # e.g. range_sensor_layer::RangeSensorLayer in an unchanged costmap_2d YAML
+    loader = ClassLoader(use_ros=False)
+    module_name, _, class_name = OTHER_ALIASES[cpp_name].rpartition(".")
+    cls = loader.load_class(cpp_name)
+    assert (cls.__module__, cls.__name__) == (module_name, class_name) and issubclass(cls, Layer)
+    assert loader.load_class("costmap_2d_py::" + cpp_name.split("::")[1]) is cls
+    assert loader.get_class_package(cpp_name) == "costmap_2d_py"
+    assert isinstance(loader.create_instance(cpp_name), cls)
+
+
 @pytest.mark.parametrize("short", sorted(BUILTIN))
 def test_builtin_layer_loads_or_fails_cleanly(short):
     loader = ClassLoader(use_ros=False)
@@ -127,8 +144,9 @@ def test_unknown_type_lists_the_declared_types():
         "costmap_2d_py::Layer does not exist. Declared types are  costmap_2d::InflationLayer "
         "costmap_2d::ObstacleLayer costmap_2d::StaticLayer costmap_2d::VoxelLayer costmap_2d_py::DenoiseLayer "
         "costmap_2d_py::InflationLayer costmap_2d_py::KeepoutFilter costmap_2d_py::ObstacleLayer "
-        "costmap_2d_py::SpeedFilter costmap_2d_py::StaticLayer costmap_2d_py::VoxelLayer "
-        "nav2_costmap_2d::DenoiseLayer nav2_costmap_2d::KeepoutFilter nav2_costmap_2d::SpeedFilter"
+        "costmap_2d_py::RangeSensorLayer costmap_2d_py::SpeedFilter costmap_2d_py::StaticLayer "
+        "costmap_2d_py::VoxelLayer nav2_costmap_2d::DenoiseLayer nav2_costmap_2d::KeepoutFilter "
+        "nav2_costmap_2d::SpeedFilter range_sensor_layer::RangeSensorLayer"
     )
 
 
