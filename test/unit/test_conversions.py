@@ -223,9 +223,40 @@ def test_voxel_grid_class_matches_costmap_2d():
 
 
 def test_voxel_grid_generated_from_the_msg_file():
-    cls = conversions._generate_voxel_grid_class()
+    cls = conversions._generate_package_class("VoxelGrid")
     assert cls._md5sum == COSTMAP_2D_VOXEL_GRID_MD5
     assert "MSG: geometry_msgs/Point32" in cls._full_text
+
+
+def test_raw_cost_classes_generated_from_the_msg_files():
+    costmap = conversions._generate_package_class("Costmap")
+    assert costmap._type == "costmap_2d_py/Costmap"
+    assert costmap.__slots__ == ["header", "metadata", "data"]
+    assert "MSG: costmap_2d_py/CostmapMetaData" in costmap._full_text
+    update = conversions.package_message_class("CostmapUpdate")
+    assert update.__slots__ == ["header", "x", "y", "size_x", "size_y", "data"]
+    assert conversions.package_message_class("CostmapUpdate") is update
+
+
+def test_raw_costs_decode_from_the_message_bytes():
+    msg = conversions.package_message_class("Costmap")()
+    msg.metadata.size_x, msg.metadata.size_y, msg.metadata.resolution = 3, 2, 0.25
+    msg.metadata.origin.position.x, msg.metadata.origin.position.y = -1.0, 2.0
+    msg.data = bytes([0, 1, 252, 253, 254, 255])
+    back = deserialize(type(msg), serialize(msg))
+    geometry, costs = conversions.costmap_to_array(back)
+    assert geometry == (3, 2, 0.25, -1.0, 2.0)
+    assert costs.dtype == np.uint8 and costs.tolist() == [[0, 1, 252], [253, 254, 255]]
+    assert np.shares_memory(costs, np.frombuffer(back.data, np.uint8))
+    back.metadata.origin.position.x = float("nan")
+    with pytest.raises(MapDataError, match="metadata.origin.position.x"):
+        conversions.costmap_to_array(back)
+    update = conversions.package_message_class("CostmapUpdate")(x=4, y=5, size_x=2, size_y=1, data=b"\x07\x08")
+    x, y, window = conversions.costmap_update_to_array(deserialize(type(update), serialize(update)))
+    assert (x, y, window.tolist()) == (4, 5, [[7, 8]])
+    update.size_x = 3
+    with pytest.raises(MapDataError, match="len\\(data\\) is 2"):
+        conversions.costmap_update_to_array(update)
 
 
 def test_voxel_grid_message_round_trip():

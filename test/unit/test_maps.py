@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from costmap_2d_py import maps
 from costmap_2d_py.maps import (
     MapDataError,
     grid_data_to_array,
@@ -104,3 +105,33 @@ def test_update_window_must_fit_the_map():
     with pytest.raises(MapDataError) as caught:
         validate_update_window(0, -1, 1, 1, 4, 3)
     assert caught.value.field == "y"
+
+
+def test_cost_data_keeps_all_256_values_and_views_bytes():
+    raw = bytes(range(256))
+    costs = maps.cost_data_to_array(raw, 16, 16)
+    assert costs.dtype == np.uint8 and costs.shape == (16, 16) and costs[15, 15] == 255
+    assert np.shares_memory(costs, np.frombuffer(raw, np.uint8))
+    as_int8 = np.frombuffer(raw, np.int8)
+    assert np.shares_memory(maps.cost_data_to_array(as_int8, 256, 1), as_int8)
+    assert maps.cost_data_to_array([0, 128, 255], 3, 1).tolist() == [[0, 128, 255]]
+    assert maps.cost_data_to_array([], 0, 0).shape == (0, 0)
+
+
+@pytest.mark.parametrize("data, field, value", [
+    ([0, 256], "data", "holding 256"), ([-1, 0], "data", "holding -1"), ([0, 1, 2], "len(data)", 3),
+    ([0.5, 1.0], "data", "a sequence of float64"), (b"\x00", "len(data)", 1),
+])
+def test_bad_cost_data_names_the_field_and_value(data, field, value):
+    with pytest.raises(maps.MapDataError) as caught:
+        maps.cost_data_to_array(data, 2, 1)
+    assert (caught.value.field, caught.value.value) == (field, value)
+
+
+def test_raw_cost_field_names_in_errors():
+    with pytest.raises(maps.MapDataError) as caught:
+        maps.validate_grid_info(3, 3, -1.0, 0.0, 0.0, fields=maps.COSTMAP_FIELDS)
+    assert caught.value.field == "metadata.resolution"
+    with pytest.raises(maps.MapDataError) as caught:
+        maps.validate_update_window(2, 0, 3, 1, 4, 4, fields=maps.COSTMAP_UPDATE_FIELDS)
+    assert caught.value.field == "x+size_x" and caught.value.value == "2+3=5"

@@ -162,6 +162,32 @@ def occupancy_grid_update_to_array(msg):
 
 
 # --------------------------------------------------------------------------
+# Raw costs (costmap_2d_py/Costmap, costmap_2d_py/CostmapUpdate)
+
+
+def costmap_to_array(msg):
+    """costmap_2d_py/Costmap (genpy, numpy_msg or light) -> (geometry, costs).
+
+    geometry: (size_x, size_y, resolution, origin_x, origin_y), validated
+    (maps.MapDataError names the field at fault); costs: (size_y, size_x)
+    uint8, a view of the message's bytes.
+    """
+    meta = msg.metadata
+    position = meta.origin.position
+    geometry = maps.validate_grid_info(meta.size_x, meta.size_y, meta.resolution, position.x, position.y,
+                                       fields=maps.COSTMAP_FIELDS)
+    return geometry, maps.cost_data_to_array(msg.data, geometry[0], geometry[1])
+
+
+def costmap_update_to_array(msg):
+    """costmap_2d_py/CostmapUpdate -> (x, y, (size_y, size_x) uint8 window, a view of the bytes)."""
+    # the window is only checked for its form here: whether it fits is the mirror's question
+    x, y, size_x, size_y = maps.validate_update_window(msg.x, msg.y, msg.size_x, msg.size_y, math.inf, math.inf,
+                                                       fields=maps.COSTMAP_UPDATE_FIELDS)
+    return x, y, maps.cost_data_to_array(msg.data, size_x, size_y)
+
+
+# --------------------------------------------------------------------------
 # Points, polygons, footprints
 
 
@@ -230,38 +256,46 @@ def _msg_dir_candidates():
         pass
 
 
-_voxel_grid_class = None
+_package_classes = {}
+
+
+def package_message_class(name):
+    """The class of this package's message `name` ("VoxelGrid", "Costmap", ...).
+
+    The generated module (costmap_2d_py.msg) exists once the package is
+    built; before that (a source checkout used offline, the unit tests) the
+    class is generated at run time from msg/<name>.msg with genpy, which
+    gives the same definition and md5sum.
+    """
+    cls = _package_classes.get(name)
+    if cls is None:
+        try:
+            import costmap_2d_py.msg as generated
+
+            cls = getattr(generated, name)
+        except (ImportError, AttributeError):
+            cls = _generate_package_class(name)
+        _package_classes[name] = cls
+    return cls
 
 
 def voxel_grid_class():
-    """The costmap_2d_py/VoxelGrid message class, as numpy_msg.
-
-    The generated module (costmap_2d_py.msg) exists once the package is
-    built; before that (a source checkout used offline) the class is
-    generated at run time from msg/VoxelGrid.msg with genpy, which gives the
-    same definition and md5sum.
-    """
-    global _voxel_grid_class
-    if _voxel_grid_class is None:
-        try:
-            from costmap_2d_py.msg import VoxelGrid
-        except ImportError:
-            VoxelGrid = _generate_voxel_grid_class()
-        _voxel_grid_class = numpy_msg(VoxelGrid)
-    return _voxel_grid_class
+    """The costmap_2d_py/VoxelGrid message class, as numpy_msg."""
+    return numpy_msg(package_message_class("VoxelGrid"))
 
 
-def _generate_voxel_grid_class():
+def _generate_package_class(name):
     import genmsg
     import genmsg.msg_loader
     import genpy.dynamic
 
     for msg_dir in _msg_dir_candidates():
-        path = os.path.join(msg_dir, "VoxelGrid.msg")
+        path = os.path.join(msg_dir, name + ".msg")
         if os.path.isfile(path):
             break
     else:
-        raise ImportError("costmap_2d_py.msg is not built and msg/VoxelGrid.msg was not found")
+        raise ImportError("costmap_2d_py.msg is not built and msg/%s.msg was not found" % name)
+    type_name = "costmap_2d_py/" + name
     context = genmsg.MsgContext.create_default()
     search_path = {"costmap_2d_py": [os.path.dirname(path)]}
     for package in ("std_msgs", "geometry_msgs"):
@@ -270,10 +304,10 @@ def _generate_voxel_grid_class():
             if os.path.isdir(base):
                 search_path[package] = [base]
                 break
-    spec = genmsg.msg_loader.load_msg_by_type(context, "costmap_2d_py/VoxelGrid", search_path)
+    spec = genmsg.msg_loader.load_msg_by_type(context, type_name, search_path)
     genmsg.msg_loader.load_depends(context, spec, search_path)
     full_text = genmsg.compute_full_text(context, spec)
-    return genpy.dynamic.generate_dynamic("costmap_2d_py/VoxelGrid", full_text)["costmap_2d_py/VoxelGrid"]
+    return genpy.dynamic.generate_dynamic(type_name, full_text)[type_name]
 
 
 def _share_dirs(package):
