@@ -16,6 +16,8 @@ static transform map -> base_link at (2.0, 1.5), yaw 0.6). Asserted:
 """
 
 import math
+import os
+import subprocess
 import sys
 import threading
 import time
@@ -35,6 +37,7 @@ from costmap_2d_py.ros.costmap_topic_collision_checker import CostmapTopicCollis
 from costmap_2d_py.ros.footprint_subscriber import FootprintSubscriber
 
 PKG = "costmap_2d_py"
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.realpath(__file__))))
 TOPIC = "/remote/costmap/costmap_raw"
 FOOTPRINT_TOPIC = "/remote/costmap/footprint"
 ROBOT = np.array([[0.35, 0.25], [-0.3, 0.25], [-0.3, -0.25], [0.35, -0.25]])
@@ -165,6 +168,18 @@ class CostmapSubscriberTest(unittest.TestCase):
             self.assertEqual(checker.is_collision_free((x, y, theta)), want < 254)
         self.assertFalse(checker.is_collision_free((4.0, 1.7, 0.0)))  # on the wall
         self.assertFalse(checker.is_collision_free((-3.0, 0.0, 0.0)))  # off the grid
+
+        # doc/python_api.md's example, in its own process, on the same topics
+        command = ["/usr/bin/python3", "examples/costmap_client.py", "/remote/costmap", "4.0", "1.7", "0.0",
+                   "2.0", "3.0", "1.0"]
+        result = subprocess.run(command, cwd=REPO, capture_output=True, text=True, timeout=120)
+        self.assertEqual(result.returncode, 0, result.stderr[-3000:])
+        want = ["/remote/costmap: 70 x 90 cells of %g m in map" % float(np.float32(0.1))]
+        for pose in ((4.0, 1.7, 0.0), (2.0, 3.0, 1.0)):
+            cost = reference.footprint_cost(transform_footprint(*pose, in_robot))
+            want.append("pose (%g, %g, %g): footprint cost %d, collision free: %s" % (pose + (cost, cost < 254)))
+        self.assertEqual(result.stdout.splitlines(), want)
+        self.assertEqual(want[1], "pose (4, 1.7, 0): footprint cost 254, collision free: False")
         sub.shutdown()
         footprints.shutdown()
 
