@@ -29,6 +29,14 @@ obstacles:
   - {type: box, x: -2.5, y: -6.0, size_x: 0.8, size_y: 0.5, height: 0.8}
   - {type: box, x: -5.6, y: -0.6, size_x: 0.6, size_y: 0.3, height: 0.12}
 
+# Not in the world at first: a box that appears in the corridor when the
+# robot first comes within 3 m of it, in the way of the demo's first goal.
+appearing_obstacles:
+  - {type: box, x: 1.5, y: 0.0, size_x: 0.6, size_y: 0.8, height: 0.8, appear_within: 3.0}
+
+# the base (unpadded), for ~clearance
+footprint: [[0.25, 0.2], [0.25, -0.2], [-0.25, -0.2], [-0.25, 0.2]]
+
 wall_height: 2.0
 speed: 0.4
 lookahead: 0.6

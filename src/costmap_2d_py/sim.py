@@ -105,6 +105,16 @@ class SimWorld:
             except (AttributeError, KeyError, TypeError, ValueError) as exc:
                 raise ValueError("obstacle %d (%r): %s" % (i, spec, exc)) from None
 
+    def clearance(self, polygon, max_distance=3.0):
+        """Metres from a closed polygon ((N, 2), world frame, N >= 3) to the
+        nearest column's cell centre; 0 when one is inside it, max_distance
+        when none is that near."""
+        polygon = np.ascontiguousarray(polygon, dtype=np.float64)
+        if polygon.ndim != 2 or polygon.shape[0] < 3 or polygon.shape[1] != 2 or not np.isfinite(polygon).all():
+            raise ValueError("a polygon must be a finite (N >= 3, 2) array, got shape %s" % (polygon.shape,))
+        return float(_kernels.polygon_clearance(self.heights, self.origin_x, self.origin_y, self.resolution,
+                                                polygon, float(max_distance)))
+
     def raycast(self, origin, directions, max_range):
         """Distances from `origin` (3,) along unit `directions` (N, 3) to the
         first surface: (N,) float64, inf where nothing is hit within max_range."""

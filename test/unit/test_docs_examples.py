@@ -248,6 +248,8 @@ COVERAGE = [
     ("/usr/bin/python3 examples/get_cost_online.py",
      in_file("test/integration/docs_online_example_test_node.py", '"/usr/bin/python3", "examples/get_cost_online.py"')),
     ("/usr/bin/python3 examples/get_cost_offline.py", RUN_HERE),
+    ("/usr/bin/python3 examples/grid_planner.py",
+     in_file("test/unit/test_grid_planner.py", '["/usr/bin/python3", "examples/grid_planner.py"]')),
 ]
 
 

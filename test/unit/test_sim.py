@@ -203,3 +203,44 @@ def test_integrate_unicycle():
     assert sim.integrate_unicycle(0, 0, 0, 1.0, 0.0, 2.0) == (2.0, 0.0, 0)
     x, y, yaw = sim.integrate_unicycle(0, 0, 0, 1.0, math.pi / 2, 1.0)  # quarter circle of radius 2/pi
     assert (x, y, yaw) == pytest.approx((2 / math.pi, 2 / math.pi, math.pi / 2))
+
+
+def brute_clearance(world, polygon, max_distance):
+    """Distance from the polygon to every column centre, in numpy (0 inside)."""
+    ys, xs = np.nonzero(world.heights > 0)
+    px = world.origin_x + (xs + 0.5) * world.resolution
+    py = world.origin_y + (ys + 0.5) * world.resolution
+    a, b = polygon, np.roll(polygon, -1, axis=0)
+    e = b - a
+    f = np.clip(((px[:, None] - a[:, 0]) * e[:, 0] + (py[:, None] - a[:, 1]) * e[:, 1]) / (e ** 2).sum(axis=1), 0, 1)
+    d = np.hypot(px[:, None] - (a[:, 0] + f * e[:, 0]), py[:, None] - (a[:, 1] + f * e[:, 1])).min(axis=1)
+    crossing = ((a[:, 1] > py[:, None]) != (b[:, 1] > py[:, None])) & (
+        px[:, None] < a[:, 0] + (py[:, None] - a[:, 1]) * e[:, 0] / np.where(e[:, 1] == 0, 1, e[:, 1]))
+    inside = crossing.sum(axis=1) % 2 == 1
+    d = np.where(inside, 0.0, d)
+    return float(min(max_distance, d.min())) if d.size else max_distance
+
+
+def test_polygon_clearance_against_brute_force():
+    rng = np.random.default_rng(5)
+    square = np.array([[0.3, 0.2], [0.3, -0.2], [-0.3, -0.2], [-0.3, 0.2]])
+    for trial in range(60):
+        heights = np.where(rng.random((40, 50)) < 0.01, 1.0, 0.0).astype(np.float32)
+        world = sim.SimWorld(heights, 0.1, -2.0, -1.0)
+        x, y, yaw = rng.uniform(-1.5, 2.5), rng.uniform(-0.5, 2.5), rng.uniform(-3, 3)
+        c, s = np.cos(yaw), np.sin(yaw)
+        placed = np.column_stack([x + c * square[:, 0] - s * square[:, 1], y + s * square[:, 0] + c * square[:, 1]])
+        assert world.clearance(placed, 1.5) == pytest.approx(brute_clearance(world, placed, 1.5), abs=1e-12), trial
+
+
+def test_polygon_clearance_inside_and_nothing_near():
+    world = sim.SimWorld(np.zeros((20, 20), np.float32), 0.1)
+    square = np.array([[0.5, 0.5], [1.5, 0.5], [1.5, 1.5], [0.5, 1.5]])
+    assert world.clearance(square, 3.0) == 3.0
+    world.add_box(1.0, 1.0, 0.1, 0.1, 0.5)  # the cell centred on (1.05, 1.05), inside the square
+    assert world.clearance(square, 3.0) == 0.0
+    world = sim.SimWorld(np.zeros((20, 20), np.float32), 0.1)
+    world.heights[10, 18] = 1.0  # centre (1.85, 1.05): 0.35 m right of the square's edge x = 1.5
+    assert world.clearance(square, 3.0) == pytest.approx(0.35)
+    with pytest.raises(ValueError):
+        world.clearance(square[:2], 3.0)

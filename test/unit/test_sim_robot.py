@@ -99,3 +99,64 @@ def test_bad_parameters_are_named(demo):
         sim_robot.SimRobot(dict(params, odom_offset=[1.0, 2.0]), grid)
     with pytest.raises(ValueError, match="obstacle 0"):
         sim_robot.SimRobot(dict(params, obstacles=[{"type": "box", "x": 1.0}]), grid)
+
+
+def test_velocity_commands_and_the_box_that_appears(demo):
+    params, grid = demo
+    robot = sim_robot.SimRobot(exact(params), grid)
+    box = params["appearing_obstacles"][0]  # x 1.5, y 0, 0.6 x 0.8 m, appears within 3 m
+    assert (box["x"], box["y"], box["size_x"], box["appear_within"]) == (1.5, 0.0, 0.6, 3.0)
+    appeared = []
+    while robot.x < -1.0:
+        appeared += [(round(robot.x, 3), spec["x"]) for spec in robot.drive(0.02, velocity=(0.5, 0.0))]
+    assert robot.v == 0.5 and robot.w == 0.0 and abs(robot.y) < 1e-12 and robot.yaw == 0.0
+    # it came into the world on the first step that ended within 3 m of (1.5, 0)
+    assert len(appeared) == 1 and appeared[0][1] == 1.5 and -1.5 <= appeared[0][0] <= -1.49
+    # the laser, 0.15 m ahead of the base, sees the box's near face at x = 1.2 straight ahead
+    ranges = robot.scan()
+    assert ranges[360] == pytest.approx(1.2 - (robot.x + 0.15), abs=1e-5)
+    assert robot.drive(0.02, velocity=(0.0, 1.0)) == [] and robot.yaw == pytest.approx(0.02)
+
+
+def test_without_waypoint_following_it_waits_for_commands(demo):
+    params, grid = demo
+    robot = sim_robot.SimRobot(dict(params, follow_waypoints=False), grid)
+    robot.drive(0.5)
+    assert (robot.x, robot.y, robot.yaw, robot.v) == (-8.0, 0.0, 0.0, 0.0)
+    robot.drive(0.5, velocity=(0.2, 0.0))
+    assert robot.x == pytest.approx(-7.9)
+
+
+def test_clearance_of_the_footprint(demo):
+    params, grid = demo
+    robot = sim_robot.SimRobot(params, grid)
+    # at the start, (-8, 0) in the corridor, the walls are 0.7 .. 1 m away
+    assert 0.7 < robot.clearance() < 1.0
+    assert robot.clearance() == pytest.approx(brute_min_distance(robot), abs=1e-12)
+    robot.x, robot.y = 1.5, 0.0
+    robot.world.add_obstacles([{"type": "box", "x": 1.5, "y": 0.0, "size_x": 0.1, "size_y": 0.1, "height": 0.5}])
+    assert robot.clearance() == 0.0
+
+
+def brute_min_distance(robot):
+    c, s = math.cos(robot.yaw), math.sin(robot.yaw)
+    fp = robot.footprint
+    poly = np.column_stack([robot.x + c * fp[:, 0] - s * fp[:, 1], robot.y + s * fp[:, 0] + c * fp[:, 1]])
+    ys, xs = np.nonzero(robot.world.heights > 0)
+    px = robot.world.origin_x + (xs + 0.5) * robot.world.resolution
+    py = robot.world.origin_y + (ys + 0.5) * robot.world.resolution
+    best = 3.0
+    for a, b in zip(poly, np.roll(poly, -1, axis=0)):
+        e = b - a
+        f = np.clip(((px - a[0]) * e[0] + (py - a[1]) * e[1]) / (e @ e), 0, 1)
+        best = min(best, float(np.hypot(px - (a[0] + f * e[0]), py - (a[1] + f * e[1])).min()))
+    return best
+
+
+def test_bad_appearing_obstacles_are_named(demo):
+    params, grid = demo
+    with pytest.raises(ValueError, match="appearing_obstacles 0"):
+        sim_robot.SimRobot(dict(params, appearing_obstacles=[{"type": "box", "x": 1.0, "y": 0.0, "size_x": 1.0,
+                                                             "size_y": 1.0, "height": 1.0}]), grid)
+    with pytest.raises(ValueError, match="obstacle 0"):
+        sim_robot.SimRobot(dict(params, appearing_obstacles=[{"type": "cone", "x": 1.0, "appear_within": 2}]), grid)

@@ -85,3 +85,43 @@ def raycast(heights, origin_x, origin_y, resolution, ox, oy, oz, directions, max
     for i in range(directions.shape[0]):
         ranges[i] = raycast_one(heights, origin_x, origin_y, resolution, max_height, ox, oy, oz,
                                 directions[i, 0], directions[i, 1], directions[i, 2], max_range)
+
+
+@numba.njit(cache=True, nogil=True)
+def polygon_clearance(heights, origin_x, origin_y, resolution, polygon, max_distance):
+    """Distance in metres from a closed polygon ((N, 2) float64, N >= 3) to the
+    nearest cell centre of a column (height > 0): 0 when a centre lies inside
+    it, max_distance when none is within max_distance."""
+    size_y, size_x = heights.shape
+    n = polygon.shape[0]
+    low_x, high_x = polygon[:, 0].min() - max_distance, polygon[:, 0].max() + max_distance
+    low_y, high_y = polygon[:, 1].min() - max_distance, polygon[:, 1].max() + max_distance
+    x0 = max(0, int(math.floor((low_x - origin_x) / resolution)))
+    x1 = min(size_x - 1, int(math.floor((high_x - origin_x) / resolution)))
+    y0 = max(0, int(math.floor((low_y - origin_y) / resolution)))
+    y1 = min(size_y - 1, int(math.floor((high_y - origin_y) / resolution)))
+    best = max_distance
+    for iy in range(y0, y1 + 1):
+        py = origin_y + (iy + 0.5) * resolution
+        for ix in range(x0, x1 + 1):
+            if heights[iy, ix] <= 0.0:
+                continue
+            px = origin_x + (ix + 0.5) * resolution
+            inside = False
+            nearest = np.inf
+            for i in range(n):
+                ax, ay = polygon[i, 0], polygon[i, 1]
+                bx, by = polygon[(i + 1) % n, 0], polygon[(i + 1) % n, 1]
+                if (ay > py) != (by > py) and px < ax + (py - ay) * (bx - ax) / (by - ay):
+                    inside = not inside
+                ex, ey = bx - ax, by - ay
+                length_sq = ex * ex + ey * ey
+                f = 0.0 if length_sq == 0.0 else min(1.0, max(0.0, ((px - ax) * ex + (py - ay) * ey) / length_sq))
+                d = math.hypot(px - (ax + f * ex), py - (ay + f * ey))
+                if d < nearest:
+                    nearest = d
+            if inside:
+                return 0.0
+            if nearest < best:
+                best = nearest
+    return best

@@ -5,9 +5,16 @@
 The world is the map_server map ~map_file (every occupied cell a column
 ~wall_height tall) plus ~obstacles that the map does not show (boxes and
 cylinders, see sim.SimWorld.add_obstacles), so that the costmap's sensor
-layers have something of their own to mark. The robot follows the closed
-loop ~waypoints ([[x, y], ...] in the map frame) with pure pursuit at
-~speed m/s, starting on the first waypoint facing the second.
+layers have something of their own to mark, and ~appearing_obstacles: the
+same, each with `appear_within` (metres), put into the world when the robot
+first comes that close to its (x, y) (a box that turns up in the robot's
+way). The robot follows the closed loop ~waypoints ([[x, y], ...] in the
+map frame) with pure pursuit at ~speed m/s, starting on the first waypoint
+facing the second (or at ~start_pose [x, y, yaw] without waypoints;
+with ~follow_waypoints false it waits there for commands), until
+a geometry_msgs/Twist arrives on ~cmd_vel_topic (cmd_vel): from then on it
+drives at the commanded linear.x and angular.z, and stands still when the
+last command is older than ~cmd_vel_timeout seconds.
 
 Published:
 * tf: ~map_frame -> ~odom_frame (static, ~odom_offset [x, y, yaw]: the
@@ -17,6 +24,10 @@ Published:
   ~base_frame -> ~camera_frame (~camera_pose [x, y, z, pitch]) ->
   ~optical_frame (the REP 103 optical rotation);
 * ~odom_topic (nav_msgs/Odometry) with each odom -> base_link transform;
+* ~clearance (std_msgs/Float32) with each of them: the distance in metres
+  from the robot's ~footprint ([[x, y], ...], base frame) to the nearest
+  column of the world (sim.SimWorld.clearance; 0 inside one, 3 when none
+  is within 3 m): the ground truth the demo reports;
 * ~scan_topic (sensor_msgs/LaserScan) at ~scan_rate (12.5 Hz): ~laser/beams
   (720) beams over ~laser/fov_deg (270), range_max ~laser/range_max (8 m),
   gaussian noise ~laser/noise_std, +inf where nothing is within range and
@@ -42,6 +53,7 @@ import time
 import numpy as np
 
 from .. import sim
+from ..footprint import transform_footprint
 
 DEFAULTS = {
     "map_frame": "map",
@@ -68,11 +80,32 @@ DEFAULTS = {
     "scan_topic": "scan",
     "cloud_topic": "camera/depth/points",
     "odom_topic": "odom",
+    "follow_waypoints": True,
+    "cmd_vel_topic": "cmd_vel",
+    "cmd_vel_timeout": 0.5,
+    "footprint": [[0.25, 0.2], [0.25, -0.2], [-0.25, -0.2], [-0.25, 0.2]],
 }
 LASER_DEFAULTS = {"beams": 720, "fov_deg": 270.0, "range_min": 0.05, "range_max": 8.0, "noise_std": 0.01,
                   "dropout_rate": 0.005}
 CAMERA_DEFAULTS = {"width": 80, "height": 60, "hfov_deg": 58.0, "vfov_deg": 45.0, "min_depth": 0.3,
                    "max_depth": 4.0, "noise_std": 0.002, "noise_quadratic": 0.002}
+
+
+def _appearing(specs):
+    """~appearing_obstacles checked now (the world gets them later): each an
+    obstacle of SimWorld.add_obstacles with a number `appear_within` >= 0."""
+    probe = sim.SimWorld(np.zeros((1, 1), dtype=np.float32), 1.0)
+    checked = []
+    for i, spec in enumerate(specs):
+        try:
+            within = float(spec["appear_within"])
+            if not (math.isfinite(within) and within >= 0.0):
+                raise ValueError("appear_within must be a number >= 0")
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError("~appearing_obstacles %d (%r): %s" % (i, spec, exc)) from None
+        probe.add_obstacles([spec])
+        checked.append(dict(spec))
+    return checked
 
 
 def _pose2d_matrix(x, y, yaw):
@@ -91,7 +124,8 @@ def _numbers(name, value, count):
 
 class SimRobot:
     """The robot, its world and its sensors; `params` holds the private
-    parameters (DEFAULTS plus map_file, waypoints, obstacles, laser, camera)."""
+    parameters (DEFAULTS plus map_file, waypoints, obstacles,
+    appearing_obstacles, laser, camera, start_pose)."""
 
     def __init__(self, params, grid):
         p = dict(DEFAULTS)
@@ -99,6 +133,11 @@ class SimRobot:
         self.p = p
         self.world = sim.SimWorld.from_map(grid, wall_height=float(p["wall_height"]))
         self.world.add_obstacles(params.get("obstacles") or [])
+        self.pending_obstacles = _appearing(params.get("appearing_obstacles") or [])
+        self.appeared = []
+        self.footprint = np.array([_numbers("footprint", point, 2) for point in p["footprint"]])
+        if self.footprint.shape[0] < 3:
+            raise ValueError("~footprint must have at least 3 points, got %r" % (p["footprint"],))
         waypoints = params.get("waypoints") or []
         self.driver = sim.PurePursuit(waypoints, speed=float(p["speed"]), lookahead=float(p["lookahead"]),
                                       max_angular_speed=float(p["max_angular_speed"])) if waypoints else None
@@ -116,6 +155,7 @@ class SimRobot:
         self.odom_offset = _numbers("odom_offset", p["odom_offset"], 3)
         self.laser_pose = _numbers("laser_pose", p["laser_pose"], 4)
         self.camera_pose = _numbers("camera_pose", p["camera_pose"], 4)
+        self.follow_waypoints = bool(p["follow_waypoints"])
         if self.driver is not None:
             self.x, self.y, self.yaw = self.driver.start_pose()
         else:
@@ -126,13 +166,29 @@ class SimRobot:
         self.camera_rotation = sim.rotation_rpy(0.0, self.camera_pose[3], 0.0)
         self.optical_rotation = sim.rotation_rpy(*sim.OPTICAL_IN_CAMERA_RPY)
 
-    def drive(self, dt):
-        """Advance the robot by dt seconds (nothing moves without waypoints)."""
-        if self.driver is None or dt <= 0.0:
+    def drive(self, dt, velocity=None):
+        """Advance the robot by dt seconds: at `velocity` (v m/s, w rad/s) when
+        given, else along the waypoints (nothing moves without them). Returns
+        the appearing obstacles that came into the world on the way."""
+        if dt <= 0.0 or (velocity is None and (self.driver is None or not self.follow_waypoints)):
             self.v = self.w = 0.0
-            return
-        self.v, self.w = self.driver.command(self.x, self.y, self.yaw)
+            return []
+        if velocity is not None:
+            self.v, self.w = float(velocity[0]), float(velocity[1])
+        else:
+            self.v, self.w = self.driver.command(self.x, self.y, self.yaw)
         self.x, self.y, self.yaw = sim.integrate_unicycle(self.x, self.y, self.yaw, self.v, self.w, dt)
+        near = [spec for spec in self.pending_obstacles
+                if math.hypot(float(spec["x"]) - self.x, float(spec["y"]) - self.y) <= float(spec["appear_within"])]
+        if near:
+            self.world.add_obstacles(near)
+            self.pending_obstacles = [spec for spec in self.pending_obstacles if spec not in near]
+            self.appeared.extend(near)
+        return near
+
+    def clearance(self, max_distance=3.0):
+        """Metres from the footprint at the current pose to the nearest column of the world."""
+        return self.world.clearance(transform_footprint(self.x, self.y, self.yaw, self.footprint), max_distance)
 
     def odom_pose(self):
         """(x, y, yaw) of base_link in the odom frame: inverse(map->odom) * map->base."""
@@ -207,7 +263,8 @@ def cloud_message(points, frame_id, stamp):
 
 def _read_params(rospy):
     params = {}
-    for key in list(DEFAULTS) + ["map_file", "waypoints", "obstacles", "laser", "camera", "start_pose"]:
+    for key in list(DEFAULTS) + ["map_file", "waypoints", "obstacles", "appearing_obstacles", "laser", "camera",
+                                 "start_pose"]:
         if rospy.has_param("~" + key):
             params[key] = rospy.get_param("~" + key)
     return params
@@ -218,7 +275,9 @@ def main(argv=None):
     import rospy
     import tf2_ros
     from nav_msgs.msg import Odometry
+    from geometry_msgs.msg import Twist
     from rosgraph_msgs.msg import Clock
+    from std_msgs.msg import Float32
     from rospy.numpy_msg import numpy_msg
     from sensor_msgs.msg import LaserScan, PointCloud2
     from tf2_msgs.msg import TFMessage
@@ -260,6 +319,16 @@ def main(argv=None):
     odom_pub = rospy.Publisher(p["odom_topic"], Odometry, queue_size=10)
     scan_pub = rospy.Publisher(p["scan_topic"], numpy_msg(LaserScan), queue_size=5)
     cloud_pub = rospy.Publisher(p["cloud_topic"], numpy_msg(PointCloud2), queue_size=2)
+    clearance_pub = rospy.Publisher("~clearance", Float32, queue_size=10)
+    # the last velocity command and the loop stamp it arrived at (a list: written by rospy's thread)
+    command = []
+
+    def on_cmd_vel(msg):
+        command[:] = [(msg.linear.x, msg.angular.z), latest[0]]
+
+    latest = [None]
+    rospy.Subscriber(p["cmd_vel_topic"], Twist, on_cmd_vel, queue_size=1)
+    cmd_vel_timeout = float(p["cmd_vel_timeout"])
 
     static = tf2_ros.StaticTransformBroadcaster()
     zero = rospy.Time(0)
@@ -303,9 +372,17 @@ def main(argv=None):
                 time.sleep(0.001)  # the external clock has not moved: publish nothing twice
                 continue
         last_stamp = stamp
+        latest[0] = stamp
         if tf_every and tick % tf_every == 0:
             if last_drive is not None:
-                robot.drive((stamp - last_drive).to_sec())
+                velocity = None
+                if command:
+                    (v, w), at = command
+                    fresh = at is not None and (stamp - at).to_sec() <= cmd_vel_timeout
+                    velocity = (v, w) if fresh else (0.0, 0.0)
+                for spec in robot.drive((stamp - last_drive).to_sec(), velocity):
+                    rospy.loginfo("sim_robot: a %s appeared at (%g, %g)" % (spec.get("type", "box"), spec["x"],
+                                                                            spec["y"]))
             last_drive = stamp
             x, y, yaw = robot.odom_pose()
             q = sim.yaw_quaternion(yaw)
@@ -317,6 +394,7 @@ def main(argv=None):
              odom.pose.pose.orientation.w) = q
             odom.twist.twist.linear.x, odom.twist.twist.angular.z = robot.v, robot.w
             odom_pub.publish(odom)
+            clearance_pub.publish(Float32(data=robot.clearance()))
         if scan_every and tick % scan_every == 0:
             laser = robot.laser
             scan = numpy_msg(LaserScan)()
