@@ -18,6 +18,12 @@
 
   map_server:=true publishes the map with the real map_server (where it is
   installed) instead of this package's map_publisher: the same map either way.
+
+  navigate:=true (the default) also runs examples/navigate.py as /navigate:
+  it drives the robot (cmd_vel) through the goals of config/demo/navigate.yaml
+  on the two costmaps' raw costs, writes its report to navigate_report
+  (JSON, when given) and exits; the robot waits for it instead of driving
+  its waypoint loop. navigate:=false: the loop, as before.
   -->
   <arg name="map_file" default="$(find costmap_2d_py)/maps/demo_floor.yaml"/>
   <arg name="use_sim_time" default="false"/>
@@ -26,6 +32,8 @@
   <arg name="map_server" default="false"/>
   <arg name="markers" default="true"/>
   <arg name="output" default="log"/>
+  <arg name="navigate" default="true"/>
+  <arg name="navigate_report" default=""/>
 
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
 
@@ -38,6 +46,13 @@
     <rosparam file="$(find costmap_2d_py)/config/demo/sim_robot.yaml" command="load"/>
     <param name="map_file" value="$(arg map_file)"/>
     <param name="time_scale" value="$(arg time_scale)"/>
+    <param if="$(arg navigate)" name="follow_waypoints" value="false"/>
+  </node>
+
+  <node if="$(arg navigate)" name="navigate" pkg="costmap_2d_py" type="navigate.py" output="$(arg output)"
+        required="false">
+    <rosparam file="$(find costmap_2d_py)/config/demo/navigate.yaml" command="load"/>
+    <param name="report_file" value="$(arg navigate_report)"/>
   </node>
 
   <include file="$(find costmap_2d_py)/launch/move_base_costmaps.launch">

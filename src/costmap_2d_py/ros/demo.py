@@ -1,9 +1,11 @@
 """The demo runner (`make demo`, scripts/run_demo): a private ROS graph running launch/demo.launch, watched, pictured and stopped.
 
-    scripts/run_demo [--seconds N] [--rviz] [--sim-time [--time-scale X]]
+    scripts/run_demo [--seconds N] [--drive-timeout N] [--no-navigate] [--rviz] [--sim-time [--time-scale X]]
 
-Environment: DEMO_SECONDS (default 20), RVIZ=1 (open launch/costmap.rviz
-in rviz when a display and rviz exist), DEMO_SIM_TIME=1, DEMO_TIME_SCALE.
+Environment: DEMO_SECONDS (default 20), DEMO_DRIVE_TIMEOUT (default 300),
+DEMO_NAVIGATE=0 (the waypoint loop instead of the navigator), RVIZ=1 (open
+launch/costmap.rviz in rviz when a display and rviz exist), DEMO_SIM_TIME=1,
+DEMO_TIME_SCALE.
 
 What it does, in order:
 1. starts roscore on a free loopback port (ROS_MASTER_URI
@@ -14,7 +16,11 @@ What it does, in order:
    roslaunches costmap_2d_py demo.launch in another process group;
 3. once both costmaps have published, asks the costmap node to log at
    DEBUG (rospy's ~set_logger_level) so that its per-cycle "Map update
-   time" lines reach /rosout, and watches for DEMO_SECONDS;
+   time" lines reach /rosout, and watches for DEMO_SECONDS, and, with the
+   navigator (examples/navigate.py, node /navigate), until it has driven
+   the robot through its goals and written its report (at most
+   DEMO_DRIVE_TIMEOUT seconds); /sim_robot/clearance gives the smallest
+   distance between the robot's footprint and anything in the world;
 4. writes build/demo/global_costmap.png and local_costmap.png (the last
    full grid with every update after it applied, the footprint drawn; the
    grids also as <name>.npy, int8 row 0 = origin row, and <name>.json) and
@@ -22,12 +28,17 @@ What it does, in order:
    per update cycle), cycle period (footprint inter-arrival) and cycle time
    (the node's "Map update time", attributed to a costmap by the footprint
    it published just before logging it) as median and p95, publish counts,
-   and the warnings and errors the nodes logged;
+   the warnings and errors the nodes logged, and the drive: goals reached,
+   the time taken, stops and replans, the highest footprint cost at the
+   robot on the local costmap and the minimum clearance; with the path
+   driven drawn on the global costmap in build/demo/global_costmap_path.png;
 5. stops everything it started (SIGINT to each process group, then SIGTERM,
    then SIGKILL), also on Ctrl-C or an error.
 
 Exit status 0 when both costmaps updated and published, every demo node
-stayed up and both PNGs were written; otherwise 1 with the reason.
+stayed up, the PNGs were written and (with the navigator) every goal was
+reached with the footprint never on a lethal cell; otherwise 1 with the
+reason.
 """
 
 import argparse
@@ -215,6 +226,11 @@ def parse_args(argv):
     parser = argparse.ArgumentParser(prog="run_demo", description=__doc__.split("\n\n")[0])
     parser.add_argument("--seconds", type=float, default=float(env.get("DEMO_SECONDS", "") or 20.0),
                         help="how long to watch once both costmaps run (env DEMO_SECONDS, default 20)")
+    parser.add_argument("--drive-timeout", type=float, default=float(env.get("DEMO_DRIVE_TIMEOUT", "") or 300.0),
+                        help="seconds the navigator may take for all its goals (env DEMO_DRIVE_TIMEOUT)")
+    parser.add_argument("--no-navigate", dest="navigate", action="store_false",
+                        default=env.get("DEMO_NAVIGATE", "1") not in ("0", "false"),
+                        help="the robot drives its waypoint loop, no navigator (env DEMO_NAVIGATE=0)")
     parser.add_argument("--rviz", action="store_true", default=env.get("RVIZ", "") not in ("", "0"),
                         help="also open launch/costmap.rviz in rviz (env RVIZ=1)")
     parser.add_argument("--sim-time", action="store_true", default=env.get("DEMO_SIM_TIME", "") not in ("", "0"),
@@ -315,8 +331,17 @@ def _run(args, repo, out_dir, log_dir, port, procs):
     rospy.Subscriber(VOXEL_TOPIC, rospy.AnyMsg, lambda _m: voxel_count.__setitem__(0, voxel_count[0] + 1),
                      queue_size=5)
 
+    from std_msgs.msg import Float32
+
+    clearance = []  # (wall s, metres), from the simulated robot
+    rospy.Subscriber("/sim_robot/clearance", Float32,
+                     lambda m: clearance.append((time.monotonic(), float(m.data))), queue_size=100)
+    report_path = os.path.join(out_dir, "navigate.json")
+    if os.path.exists(report_path):
+        os.remove(report_path)
     launch_args = ["use_sim_time:=%s" % ("true" if args.sim_time else "false"),
-                   "time_scale:=%g" % args.time_scale]
+                   "time_scale:=%g" % args.time_scale, "navigate:=%s" % ("true" if args.navigate else "false"),
+                   "navigate_report:=%s" % (report_path if args.navigate else "")]
     print("demo: roslaunch costmap_2d_py demo.launch %s (%s time)"
           % (" ".join(launch_args), "simulated" if args.sim_time else "wall"), flush=True)
     launch = procs.start("roslaunch", ["roslaunch", "costmap_2d_py", "demo.launch"] + launch_args,
@@ -342,7 +367,11 @@ def _run(args, repo, out_dir, log_dir, port, procs):
     window_start_wall = time.monotonic()
     window_start_ros = rospy.get_time()
     deadline = window_start_wall + args.seconds
-    while time.monotonic() < deadline:
+    drive_deadline = window_start_wall + args.drive_timeout
+    if args.navigate:
+        print("demo: the navigator drives through its goals (at most %g s)" % args.drive_timeout, flush=True)
+    while time.monotonic() < deadline or (args.navigate and not os.path.exists(report_path)
+                                          and time.monotonic() < drive_deadline):
         _check_alive(roscore, launch, log_dir)
         time.sleep(0.2)
     window_s = time.monotonic() - window_start_wall
@@ -353,6 +382,8 @@ def _run(args, repo, out_dir, log_dir, port, procs):
     written = _write_pictures(watches, out_dir)
     failures = _report(args, watches, before, after, window_s, (window_start_ros, window_end_ros), logs,
                        startup_s, map_info, voxel_count[0], alive, written)
+    if args.navigate:
+        failures += _drive_report(report_path, list(clearance), watches["global_costmap"], out_dir)
 
     if rviz is not None and rviz.poll() is None:
         print("demo: rviz is open; close its window (or press Ctrl-C) to stop the demo", flush=True)
@@ -439,6 +470,44 @@ def _write_pictures(watches, out_dir):
             json.dump(dict(info, width=int(grid.shape[1]), height=int(grid.shape[0]), frame=watch.frame,
                            footprint=[] if footprint is None else footprint.tolist()), handle, indent=1)
     return written
+
+
+def _drive_report(report_path, clearance, watch, out_dir):
+    """The navigator's drive: report lines, the path picture, and what failed."""
+    from .render import write_png
+
+    print("  drive (examples/navigate.py):")
+    if not os.path.exists(report_path):
+        print("    no report from the navigator (%s)" % _show(report_path))
+        return ["the navigator wrote no report (it did not finish its goals in time)"]
+    with open(report_path) as handle:
+        report = json.load(handle)
+    failures = []
+    for i, goal in enumerate(report["goals"], 1):
+        print("    goal %d (%g, %g): %s in %.1f s" % (i, goal["goal"][0], goal["goal"][1],
+                                                     "reached" if goal["reached"] else "NOT reached", goal["seconds"]))
+    print("    goals reached: %d of %d in %.1f s; %d stops for something in the way, %d replans"
+          % (report["reached"], report["total"], report["seconds"], report["stops"], report["replans"]))
+    print("    highest footprint cost at the robot on the local costmap: %d (lethal is 254)"
+          % report["max_footprint_cost"])
+    driven = np.array([row[1:] for row in report["driven"]], dtype=np.float64).reshape(-1, 2)
+    if clearance:
+        print("    minimum clearance between the footprint and the world: %.3f m"
+              % min(value for _wall, value in clearance))
+    if report["reached"] != report["total"]:
+        failures.append("the navigator reached %d of %d goals" % (report["reached"], report["total"]))
+    if report["max_footprint_cost"] >= 254:
+        failures.append("the footprint met a lethal cell on the way")
+    with watch.lock:
+        grid = None if watch.grid is None else watch.grid.copy()
+        info = watch.info
+    if grid is not None and len(driven) > 1:
+        path = os.path.join(out_dir, "global_costmap_path.png")
+        write_png(path, grid, info, paths=[(driven, (0, 90, 255))])
+        print("    wrote %s (the path driven, in blue, on the global costmap)" % _show(path))
+    else:
+        failures.append("no path picture (no global grid or no path driven)")
+    return failures
 
 
 def _report(args, watches, before, after, window_s, window_ros, logs, startup_s, map_info, voxel_count, alive,

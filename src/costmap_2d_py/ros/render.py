@@ -65,10 +65,11 @@ def _nice_length(metres):
     return 10 ** exp
 
 
-def render_image(data, info=None, footprint=None, max_px=1600, legend=True):
+def render_image(data, info=None, footprint=None, max_px=1600, legend=True, paths=()):
     """A PIL image of the grid: cells scaled to fit `max_px`, an optional
-    footprint polygon ((N, 2) world metres, drawn in green), a legend and a
-    scale bar. `info` holds resolution and origin (as in info.json)."""
+    footprint polygon ((N, 2) world metres, drawn in green), optional
+    `paths` ((points (N, 2) world metres, (r, g, b)) polylines), a legend and
+    a scale bar. `info` holds resolution and origin (as in info.json)."""
     from PIL import Image, ImageDraw
 
     rgb = grid_to_rgb(data)
@@ -83,10 +84,16 @@ def render_image(data, info=None, footprint=None, max_px=1600, legend=True):
     px_per_cell = img.size[0] / float(max(width, 1))
     draw = ImageDraw.Draw(img)
     resolution = float(info["resolution"]) if info else None
-    if footprint is not None and info:
+    def to_px(points):
         ox, oy = info["origin"][0], info["origin"][1]
-        pts = [((x - ox) / resolution * px_per_cell, img.size[1] - (y - oy) / resolution * px_per_cell)
-               for x, y in np.asarray(footprint, dtype=float)[:, :2]]
+        return [((x - ox) / resolution * px_per_cell, img.size[1] - (y - oy) / resolution * px_per_cell)
+                for x, y in np.asarray(points, dtype=float).reshape(-1, 2)]
+
+    for points, colour in paths if info else ():
+        if len(points) >= 2:
+            draw.line(to_px(np.asarray(points, dtype=float)[:, :2]), fill=tuple(colour), width=2)
+    if footprint is not None and info:
+        pts = to_px(np.asarray(footprint, dtype=float)[:, :2])
         if len(pts) >= 2:
             draw.line(pts + [pts[0]], fill=(0, 200, 0), width=2)
     if not legend:
@@ -116,8 +123,8 @@ def render_image(data, info=None, footprint=None, max_px=1600, legend=True):
     return canvas
 
 
-def write_png(path, data, info=None, footprint=None, max_px=1600):
-    render_image(data, info, footprint, max_px).save(path)
+def write_png(path, data, info=None, footprint=None, max_px=1600, paths=()):
+    render_image(data, info, footprint, max_px, paths=paths).save(path)
     return path
 
 
