@@ -11,12 +11,15 @@ its goals, and prints each path.
 
 The planner (`plan`) is A* over the 8-connected cells: a step into a cell
 costs its length in cells times (neutral_cost + cost_factor * cost), as
-navfn and global_planner weigh costs, and cells at INSCRIBED_INFLATED_OBSTACLE
-or above are walls (NO_INFORMATION costs `unknown_cost`, or is a wall when
-that is negative). The heuristic, neutral_cost per cell of straight-line
-distance, never overestimates, so the path is a cheapest one. A robot
-standing in an inscribed cell (stopped close to something) may leave
-through inscribed cells within `escape_cells` of its start.
+navfn and global_planner weigh costs, and cells at `wall_cost` or above are
+walls (NO_INFORMATION costs `unknown_cost`, or is a wall when that is
+negative). The default wall_cost, INSCRIBED_INFLATED_OBSTACLE, keeps a round
+robot clear; for any other shape `circumscribed_cost` gives the cost at the
+footprint's circumscribed radius, so that the robot may turn anywhere on the
+path. The heuristic, neutral_cost per cell of straight-line distance, never
+overestimates, so the path is a cheapest one. A robot standing on a wall
+cell that is not lethal (stopped close to something) may leave through such
+cells within `escape_cells` of its start.
 """
 
 import heapq
@@ -35,7 +38,7 @@ _SQRT2 = math.sqrt(2.0)
 
 
 @numba.njit(cache=True, nogil=True)
-def _astar(costs, start, goal, neutral_cost, cost_factor, unknown_cost, escape_cells):
+def _astar(costs, start, goal, neutral_cost, cost_factor, unknown_cost, wall_cost, escape_cells):
     """Flat cell indices from start to goal (both included), or an empty array when there is no path."""
     size_y, size_x = costs.shape
     count = size_x * size_y
@@ -67,11 +70,11 @@ def _astar(costs, start, goal, neutral_cost, cost_factor, unknown_cost, escape_c
                     if unknown_cost < 0.0:
                         continue
                     cost = unknown_cost
-                elif cost >= cost_values.INSCRIBED_INFLATED_OBSTACLE:
+                elif cost >= wall_cost:
                     near_start = max(abs(nx - start_x), abs(ny - start_y)) <= escape_cells
-                    if not (near_start and cost == cost_values.INSCRIBED_INFLATED_OBSTACLE):
+                    if not (near_start and cost < cost_values.LETHAL_OBSTACLE):
                         continue
-                    cost = np.float64(cost_values.MAX_NON_OBSTACLE)
+                    cost = min(cost, np.float64(cost_values.MAX_NON_OBSTACLE))
                 step = 1.0 if dx == 0 or dy == 0 else _SQRT2
                 total = best[cell] + step * (neutral_cost + cost_factor * cost)
                 if total < best[neighbour]:
@@ -95,7 +98,7 @@ def _astar(costs, start, goal, neutral_cost, cost_factor, unknown_cost, escape_c
 
 
 def plan(costmap, start, goal, neutral_cost=NEUTRAL_COST, cost_factor=COST_FACTOR, unknown_cost=200.0,
-         escape_cells=6):
+         wall_cost=cost_values.INSCRIBED_INFLATED_OBSTACLE, escape_cells=6):
     """A cheapest path on `costmap` (a Costmap2D) from start (x, y) to goal (x, y), metres.
 
     Returns an (N, 2) float64 array of cell centres from the start's cell
@@ -107,15 +110,26 @@ def plan(costmap, start, goal, neutral_cost=NEUTRAL_COST, cost_factor=COST_FACTO
     if start_cell is None or goal_cell is None:
         return None
     goal_cost = costmap.get_cost(*goal_cell)
-    if cost_values.INSCRIBED_INFLATED_OBSTACLE <= goal_cost < cost_values.NO_INFORMATION:
+    if wall_cost <= goal_cost < cost_values.NO_INFORMATION:
         return None
     cells = _astar(np.ascontiguousarray(costmap.costmap), costmap.get_index(*start_cell),
                    costmap.get_index(*goal_cell), float(neutral_cost), float(cost_factor), float(unknown_cost),
-                   int(escape_cells))
+                   float(wall_cost), int(escape_cells))
     if cells.size == 0:
         return None
     mx, my = cells % costmap.size_x, cells // costmap.size_x
     return np.stack(costmap.map_to_world_array(mx, my), axis=1)
+
+
+def circumscribed_cost(footprint, cost_scaling_factor):
+    """The inflation layer's cost at the footprint's circumscribed radius
+    (252 exp(-factor (circumscribed - inscribed)), truncated): a path whose
+    cells all cost less keeps every part of the footprint, turned any way,
+    off lethal cells."""
+    from costmap_2d_py.footprint import calculate_min_and_max_distances
+
+    inscribed, circumscribed = calculate_min_and_max_distances(footprint)
+    return int(cost_values.MAX_NON_OBSTACLE * math.exp(-float(cost_scaling_factor) * (circumscribed - inscribed)))
 
 
 def path_length(path):
@@ -247,9 +261,16 @@ def main():
     with open(os.path.join(REPO, "config", "demo", "navigate.yaml")) as f:
         goals = yaml.safe_load(f)["goals"]
     costmap = demo_global_costmap()
+    with open(os.path.join(REPO, "config", "demo", "costmap_common_params.yaml")) as f:
+        common = yaml.safe_load(f)
+    from costmap_2d_py.footprint import pad_footprint
+
+    wall_cost = circumscribed_cost(pad_footprint(common["footprint"], common["footprint_padding"]),
+                                   common["inflation_layer"]["cost_scaling_factor"])
+    print("walls from cost %d (the demo footprint's circumscribed radius)" % wall_cost)
     here = DEMO_START
     for i, goal in enumerate(goals, 1):
-        path = plan(costmap, here, goal)
+        path = plan(costmap, here, goal, wall_cost=wall_cost)
         if path is None:
             print("goal %d (%g, %g): no path" % (i, goal[0], goal[1]))
             return 1

@@ -15,6 +15,10 @@ For each goal of ~goals ([[x, y], ...], metres in ~global_frame):
 1. plan: A* (examples/grid_planner.py) on a CostmapSubscriber's mirror of
    the global costmap, with the local costmap's costs laid over it (what
    the robot sees right now that the global costmap may not have yet);
+   cells from ~wall_cost up are walls (-1, the default: the inflation cost
+   at the footprint's circumscribed radius, from the global costmap's
+   inflation_layer/cost_scaling_factor, so the robot may turn anywhere on
+   the path);
 2. follow the path with pure pursuit at ~control_rate, publishing cmd_vel;
    before each command the footprint is checked with a
    CostmapTopicCollisionChecker on the local costmap at the robot's pose
@@ -34,6 +38,7 @@ import os
 import sys
 import time
 
+import numpy as np
 import rospy
 from geometry_msgs.msg import PoseStamped, Twist
 from nav_msgs.msg import Path
@@ -52,7 +57,7 @@ DEFAULTS = {
     "goals": [], "global_costmap": "/costmap_node/global_costmap", "local_costmap": "/costmap_node/local_costmap",
     "global_frame": "map", "robot_base_frame": "base_link", "speed": 0.45, "lookahead": 0.6,
     "goal_tolerance": 0.25, "check_distance": 1.0, "control_rate": 10.0, "goal_timeout": 180.0,
-    "start_timeout": 120.0, "report_file": "",
+    "start_timeout": 120.0, "report_file": "", "wall_cost": -1,
 }
 
 
@@ -96,7 +101,7 @@ class Navigator:
         local_in_global = self.frame_pose(self.p["global_frame"], local_frame)
         if local_in_global is not None:
             grid_planner.overlay_costs(grid, self.local_sub.get_costmap(), local_in_global)
-        path = grid_planner.plan(grid, start[:2], goal)
+        path = grid_planner.plan(grid, start[:2], goal, wall_cost=self.wall_cost)
         if path is not None:
             msg = Path()
             msg.header.frame_id = self.p["global_frame"]
@@ -130,9 +135,14 @@ class Navigator:
     def wait_until_ready(self):
         deadline = time.monotonic() + self.p["start_timeout"]
         while not rospy.is_shutdown() and time.monotonic() < deadline:
+            footprint = self.footprints.get_footprint_in_robot_frame()
             if (self.global_sub.is_costmap_received() and self.local_sub.is_costmap_received()
-                    and self.footprints.get_footprint_in_robot_frame() is not None
-                    and self.pose_in(self.p["global_frame"]) is not None):
+                    and footprint is not None and self.pose_in(self.p["global_frame"]) is not None):
+                self.wall_cost = int(self.p["wall_cost"])
+                if self.wall_cost < 0:
+                    factor = rospy.get_param(self.p["global_costmap"] + "/inflation_layer/cost_scaling_factor", 10.0)
+                    self.wall_cost = grid_planner.circumscribed_cost(footprint[0], factor)
+                rospy.loginfo("navigate: cells from cost %d up are walls" % self.wall_cost)
                 return True
             time.sleep(0.1)
         return False
@@ -171,8 +181,11 @@ class Navigator:
                     if follower is not None:
                         self.replans += 1
                     if path is not None:
-                        candidate = grid_planner.PathFollower(path, speed=p["speed"], lookahead=p["lookahead"],
-                                                              goal_tolerance=p["goal_tolerance"])
+                        # on to the goal itself (the path ends on its cell's centre), and a tighter
+                        # tolerance than the goal's, so that the follower never stops short of it
+                        candidate = grid_planner.PathFollower(np.vstack([path, goal]), speed=p["speed"],
+                                                              lookahead=p["lookahead"],
+                                                              goal_tolerance=0.5 * p["goal_tolerance"])
                         follower = candidate if self.free_ahead(candidate, global_to_local) else None
                     if follower is None:
                         rospy.loginfo_throttle(2.0, "navigate: no free path to (%g, %g) yet" % tuple(goal))

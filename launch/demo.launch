@@ -34,6 +34,8 @@
   <arg name="output" default="log"/>
   <arg name="navigate" default="true"/>
   <arg name="navigate_report" default=""/>
+  <!-- the robot drives its waypoint loop unless something else drives it -->
+  <arg name="follow_waypoints" default="$(eval not navigate)"/>
 
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
 
@@ -46,7 +48,7 @@
     <rosparam file="$(find costmap_2d_py)/config/demo/sim_robot.yaml" command="load"/>
     <param name="map_file" value="$(arg map_file)"/>
     <param name="time_scale" value="$(arg time_scale)"/>
-    <param if="$(arg navigate)" name="follow_waypoints" value="false"/>
+    <param name="follow_waypoints" value="$(arg follow_waypoints)"/>
   </node>
 
   <node if="$(arg navigate)" name="navigate" pkg="costmap_2d_py" type="navigate.py" output="$(arg output)"

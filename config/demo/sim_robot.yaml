@@ -32,7 +32,7 @@ obstacles:
 # Not in the world at first: a box that appears in the corridor when the
 # robot first comes within 3 m of it, in the way of the demo's first goal.
 appearing_obstacles:
-  - {type: box, x: 1.5, y: 0.0, size_x: 0.6, size_y: 0.8, height: 0.8, appear_within: 3.0}
+  - {type: box, x: 1.5, y: 0.0, size_x: 0.6, size_y: 0.6, height: 0.8, appear_within: 3.0}
 
 # the base (unpadded), for ~clearance
 footprint: [[0.25, 0.2], [0.25, -0.2], [-0.25, -0.2], [-0.25, 0.2]]

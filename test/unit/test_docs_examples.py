@@ -250,6 +250,10 @@ COVERAGE = [
     ("/usr/bin/python3 examples/get_cost_offline.py", RUN_HERE),
     ("/usr/bin/python3 examples/grid_planner.py",
      in_file("test/unit/test_grid_planner.py", '["/usr/bin/python3", "examples/grid_planner.py"]')),
+    ("rosparam load config/demo/navigate.yaml /navigate",
+     in_file("test/integration/demo_drive_test_node.py", '"rosparam", "load", "config/demo/navigate.yaml", "/navigate"')),
+    ("/usr/bin/python3 examples/navigate.py",
+     in_file("test/integration/demo_drive_test_node.py", '"/usr/bin/python3", "examples/navigate.py"')),
 ]
 
 

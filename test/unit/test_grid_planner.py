@@ -99,6 +99,21 @@ def test_walls_unknown_and_the_escape_from_an_inscribed_start():
     assert grid_planner.plan(costmap, (-0.1, 1.0), (1.0, 1.0)) is None  # start off the grid
 
 
+def test_wall_cost_and_the_circumscribed_cost():
+    costmap = Costmap2D(30, 11, 0.1, 0.0, 0.0, 0)
+    costmap.costmap[4:7, 10:20] = 180  # a block of high cost across the middle, open above and below
+    around = grid_planner.plan(costmap, (0.55, 0.55), (2.95, 0.55), wall_cost=180)
+    assert max(costmap.get_cost(*costmap.world_to_map(*p)) for p in around) == 0
+    costmap.costmap[:, 10:20] = 180  # no way around: walls from 180 close it, 181 does not
+    assert grid_planner.plan(costmap, (0.55, 0.55), (2.95, 0.55), wall_cost=180) is None
+    assert grid_planner.plan(costmap, (0.55, 0.55), (2.95, 0.55), wall_cost=181) is not None
+    # a robot standing in the band may cross it within escape_cells (7 columns to go from column 12)
+    assert grid_planner.plan(costmap, (1.25, 0.55), (2.95, 0.55), wall_cost=180, escape_cells=6) is None
+    assert grid_planner.plan(costmap, (1.25, 0.55), (2.95, 0.55), wall_cost=180, escape_cells=7) is not None
+    square = [[0.3, 0.3], [0.3, -0.3], [-0.3, -0.3], [-0.3, 0.3]]
+    assert grid_planner.circumscribed_cost(square, 2.0) == int(252 * math.exp(-2.0 * (0.3 * math.sqrt(2) - 0.3)))
+
+
 def test_the_follower_drives_a_unicycle_to_the_end():
     path = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0]])
     dense = np.concatenate([np.linspace(path[i], path[i + 1], 21)[:-1] for i in range(2)] + [path[-1:]])
@@ -132,5 +147,10 @@ def test_offline_run_plans_every_demo_goal():
                             capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr[-3000:]
     lines = result.stdout.splitlines()
-    assert len(lines) == 3 and all("no path" not in line for line in lines)
-    assert all(int(line.rsplit(" ", 1)[1]) < 253 for line in lines)  # no inscribed cell on the way
+    # 0.26 x 0.21 m after padding: circumscribed 0.3342 m, inscribed 0.21 m, cost_scaling_factor 3
+    wall = int(252 * math.exp(-3.0 * (math.hypot(0.26, 0.21) - 0.21)))
+    assert lines[0] == "walls from cost %d (the demo footprint's circumscribed radius)" % wall == lines[0]
+    assert wall == 173
+    goals = lines[1:]
+    assert len(goals) == 3 and all("no path" not in line for line in goals)
+    assert all(int(line.rsplit(" ", 1)[1]) < wall for line in goals)  # the footprint clear, turned any way
