@@ -44,7 +44,6 @@ APT_PACKAGES := \
 	python3-sensor-msgs ros-sensor-msgs \
 	python3-nav-msgs ros-nav-msgs \
 	python3-map-msgs ros-map-msgs \
-	python3-laser-geometry \
 	python3-dynamic-reconfigure libdynamic-reconfigure-config-init-mutex-dev \
 	python3-numpy python3-numba python3-yaml python3-pil python3-tqdm \
 	python3-visualization-msgs ros-visualization-msgs \
@@ -146,7 +145,7 @@ test: deps build
 	echo "total: $$passed passed, $$failed failed$$([ $$skipped -eq 0 ] || echo ", $$skipped skipped")"; \
 	[ $$unit_rc -eq 0 ] && [ $$rostest_rc -eq 0 ]
 
-# `make demo [DEMO_SECONDS=20] [RVIZ=1]`: see scripts/run_demo (ros/demo.py).
+# `make demo [DEMO_SECONDS=20] [RVIZ=1]`: see scripts/run_demo (sim/demo.py).
 DEMO_SECONDS ?= 20
 RVIZ ?= 0
 demo: build

@@ -2,7 +2,7 @@
 """rostest node for conformance_mirror.test: CostmapSubscriber mirrors the live node through a whole conformance case.
 
 The local_laser case (a rolling window: its origin moves, so full grids and
-updates both come) is played with costmap_2d_py.ros.lockstep_player to
+updates both come) is played with costmap_2d_py.sim.lockstep_player to
 `rosrun costmap_2d_py node`. A CostmapSubscriber made before the node
 starts mirrors /costmap_node/costmap/costmap_raw(+_updates) the whole time.
 Asserted once the last message is in: the mirror's size, resolution,
@@ -22,7 +22,7 @@ import rospkg
 import rospy
 import rostest
 
-from costmap_2d_py.ros import lockstep_player
+from costmap_2d_py.sim import lockstep_player
 from costmap_2d_py.ros.costmap_subscriber import CostmapSubscriber
 from costmap_2d_py.ros.publisher import translate_costs
 
