@@ -223,19 +223,18 @@ def test_voxel_grid_class_matches_costmap_2d():
 
 
 def test_voxel_grid_generated_from_the_msg_file():
-    cls = conversions._generate_package_class("VoxelGrid")
+    cls = conversions._generate_message_class("VoxelGrid")
     assert cls._md5sum == COSTMAP_2D_VOXEL_GRID_MD5
     assert "MSG: geometry_msgs/Point32" in cls._full_text
 
 
 def test_raw_cost_classes_generated_from_the_msg_files():
-    costmap = conversions._generate_package_class("Costmap")
+    costmap = conversions._generate_message_class("Costmap")
     assert costmap._type == "costmap_2d_py/Costmap"
     assert costmap.__slots__ == ["header", "metadata", "data"]
     assert "MSG: costmap_2d_py/CostmapMetaData" in costmap._full_text
     update = conversions.package_message_class("CostmapUpdate")
     assert update.__slots__ == ["header", "x", "y", "size_x", "size_y", "data"]
-    assert conversions.package_message_class("CostmapUpdate") is update
 
 
 def test_raw_costs_decode_from_the_message_bytes():

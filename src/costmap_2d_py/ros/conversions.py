@@ -256,35 +256,37 @@ def _msg_dir_candidates():
         pass
 
 
-_package_classes = {}
-
-
-def package_message_class(name):
-    """The class of this package's message `name` ("VoxelGrid", "Costmap", ...).
-
-    The generated module (costmap_2d_py.msg) exists once the package is
-    built; before that (a source checkout used offline, the unit tests) the
-    class is generated at run time from msg/<name>.msg with genpy, which
-    gives the same definition and md5sum.
-    """
-    cls = _package_classes.get(name)
-    if cls is None:
-        try:
-            import costmap_2d_py.msg as generated
-
-            cls = getattr(generated, name)
-        except (ImportError, AttributeError):
-            cls = _generate_package_class(name)
-        _package_classes[name] = cls
-    return cls
+_voxel_grid_class = None
 
 
 def voxel_grid_class():
-    """The costmap_2d_py/VoxelGrid message class, as numpy_msg."""
-    return numpy_msg(package_message_class("VoxelGrid"))
+    """The costmap_2d_py/VoxelGrid message class, as numpy_msg.
+
+    The generated module (costmap_2d_py.msg) exists once the package is
+    built; before that (a source checkout used offline) the class is
+    generated at run time from msg/VoxelGrid.msg with genpy, which gives the
+    same definition and md5sum.
+    """
+    global _voxel_grid_class
+    if _voxel_grid_class is None:
+        _voxel_grid_class = numpy_msg(package_message_class("VoxelGrid"))
+    return _voxel_grid_class
 
 
-def _generate_package_class(name):
+def package_message_class(name):
+    """This package's message class `name` ("VoxelGrid", "Costmap", ...):
+    the generated one (costmap_2d_py.msg) once the package is built; before
+    that (a source checkout used offline) one generated at run time from
+    msg/<name>.msg with genpy, the same definition and md5sum."""
+    try:
+        from costmap_2d_py import msg as package_msgs
+
+        return getattr(package_msgs, name)
+    except (ImportError, AttributeError):
+        return _generate_message_class(name)
+
+
+def _generate_message_class(name):
     import genmsg
     import genmsg.msg_loader
     import genpy.dynamic
@@ -295,7 +297,6 @@ def _generate_package_class(name):
             break
     else:
         raise ImportError("costmap_2d_py.msg is not built and msg/%s.msg was not found" % name)
-    type_name = "costmap_2d_py/" + name
     context = genmsg.MsgContext.create_default()
     search_path = {"costmap_2d_py": [os.path.dirname(path)]}
     for package in ("std_msgs", "geometry_msgs"):
@@ -304,6 +305,7 @@ def _generate_package_class(name):
             if os.path.isdir(base):
                 search_path[package] = [base]
                 break
+    type_name = "costmap_2d_py/" + name
     spec = genmsg.msg_loader.load_msg_by_type(context, type_name, search_path)
     genmsg.msg_loader.load_depends(context, spec, search_path)
     full_text = genmsg.compute_full_text(context, spec)
