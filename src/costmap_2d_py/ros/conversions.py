@@ -162,32 +162,6 @@ def occupancy_grid_update_to_array(msg):
 
 
 # --------------------------------------------------------------------------
-# Raw costs (costmap_2d_py/Costmap, costmap_2d_py/CostmapUpdate)
-
-
-def costmap_to_array(msg):
-    """costmap_2d_py/Costmap (genpy, numpy_msg or light) -> (geometry, costs).
-
-    geometry: (size_x, size_y, resolution, origin_x, origin_y), validated
-    (maps.MapDataError names the field at fault); costs: (size_y, size_x)
-    uint8, a view of the message's bytes.
-    """
-    meta = msg.metadata
-    position = meta.origin.position
-    geometry = maps.validate_grid_info(meta.size_x, meta.size_y, meta.resolution, position.x, position.y,
-                                       fields=maps.COSTMAP_FIELDS)
-    return geometry, maps.cost_data_to_array(msg.data, geometry[0], geometry[1])
-
-
-def costmap_update_to_array(msg):
-    """costmap_2d_py/CostmapUpdate -> (x, y, (size_y, size_x) uint8 window, a view of the bytes)."""
-    # the window is only checked for its form here: whether it fits is the mirror's question
-    x, y, size_x, size_y = maps.validate_update_window(msg.x, msg.y, msg.size_x, msg.size_y, math.inf, math.inf,
-                                                       fields=maps.COSTMAP_UPDATE_FIELDS)
-    return x, y, maps.cost_data_to_array(msg.data, size_x, size_y)
-
-
-# --------------------------------------------------------------------------
 # Points, polygons, footprints
 
 
@@ -437,3 +411,29 @@ def to_message(type_name, light):
     except KeyError:
         raise ValueError("no conversion to %s (known: %s)" % (type_name, ", ".join(sorted(_TO_MESSAGE)))) from None
     return converter(light)
+
+
+# --------------------------------------------------------------------------
+# Raw costs in (costmap_2d_py/Costmap, costmap_2d_py/CostmapUpdate): the client side's decoders
+
+
+def costmap_to_array(msg):
+    """costmap_2d_py/Costmap (genpy, numpy_msg or light) -> (geometry, costs).
+
+    geometry: (size_x, size_y, resolution, origin_x, origin_y), validated
+    (maps.MapDataError names the field at fault); costs: (size_y, size_x)
+    uint8, a view of the message's bytes.
+    """
+    meta = msg.metadata
+    position = meta.origin.position
+    geometry = maps.validate_grid_info(meta.size_x, meta.size_y, meta.resolution, position.x, position.y,
+                                       fields=maps.COSTMAP_FIELDS)
+    return geometry, maps.cost_data_to_array(msg.data, geometry[0], geometry[1])
+
+
+def costmap_update_to_array(msg):
+    """costmap_2d_py/CostmapUpdate -> (x, y, (size_y, size_x) uint8 window, a view of the bytes)."""
+    # the window is only checked for its form here: whether it fits is the mirror's question
+    x, y, size_x, size_y = maps.validate_update_window(msg.x, msg.y, msg.size_x, msg.size_y, math.inf, math.inf,
+                                                       fields=maps.COSTMAP_UPDATE_FIELDS)
+    return x, y, maps.cost_data_to_array(msg.data, size_x, size_y)
