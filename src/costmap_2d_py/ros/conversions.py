@@ -1,4 +1,4 @@
-"""Messages <-> numpy for the ROS shell: occupancy grids and updates, footprints, voxel grids, poses.
+"""Messages <-> numpy for the ROS shell: occupancy grids and updates, exact costs, footprints, voxel grids, poses.
 
 The one place where ROS message classes meet numpy arrays (ros_numpy's
 idea). Grids and voxel data use rospy.numpy_msg classes: their array fields
@@ -116,6 +116,14 @@ def occupancy_grid_to_array(msg):
     return maps.grid_data_to_array(msg.data, msg.info.width, msg.info.height)
 
 
+def _copy_pose(target, source):
+    """A light pose's position and orientation into a geometry_msgs/Pose."""
+    for part in ("position", "orientation"):
+        into, values = getattr(target, part), getattr(source, part)
+        for axis in ("x", "y", "z", "w") if part == "orientation" else ("x", "y", "z"):
+            setattr(into, axis, getattr(values, axis))
+
+
 def grid_to_message(grid):
     """A publisher light OccupancyGrid (publisher.make_occupancy_grid) -> numpy_msg(OccupancyGrid)."""
     info = grid.info
@@ -125,14 +133,7 @@ def grid_to_message(grid):
     msg.info.resolution = info.resolution
     msg.info.width = int(info.width)
     msg.info.height = int(info.height)
-    position, orientation = info.origin.position, info.origin.orientation
-    msg.info.origin.position.x = position.x
-    msg.info.origin.position.y = position.y
-    msg.info.origin.position.z = position.z
-    msg.info.origin.orientation.x = orientation.x
-    msg.info.origin.orientation.y = orientation.y
-    msg.info.origin.orientation.z = orientation.z
-    msg.info.origin.orientation.w = orientation.w
+    _copy_pose(msg.info.origin, info.origin)
     msg.data = _int8_flat(grid.data, msg.info.width * msg.info.height, "OccupancyGrid.data")
     return msg
 
@@ -387,6 +388,113 @@ def point_cloud_message(light):
     return msg
 
 
+# --------------------------------------------------------------------------
+# Exact costs (costmap_2d_py/Costmap, costmap_2d_py/CostmapUpdate)
+
+
+def _with_packed_costs(base):
+    """A subclass of the generated message class `base` (whose last field is
+    uint8[] data) that writes a numpy `data` with one buffer write: genpy
+    would want bytes, i.e. one more copy of the grid."""
+
+    class PackedCosts(base):
+        __slots__ = ()
+
+        def serialize(self, buff):
+            data = self.data
+            if isinstance(data, (bytes, bytearray)):
+                return base.serialize(self, buff)
+            head = io.BytesIO()
+            self.data = b""
+            try:
+                base.serialize(self, head)
+            finally:
+                self.data = data
+            # everything but the empty data's uint32 length, then the costs
+            buff.write(head.getbuffer()[:-4])
+            flat = np.ascontiguousarray(data, dtype=np.uint8).reshape(-1)
+            buff.write(struct.pack("<I", flat.size))
+            buff.write(memoryview(flat))
+
+        def serialize_numpy(self, buff, numpy):
+            self.serialize(buff)
+
+    PackedCosts.__name__ = "Packed" + base.__name__
+    return PackedCosts
+
+
+_packed_classes = {}
+
+
+def packed_costs_class(type_name):
+    """costmap_2d_py/Costmap or costmap_2d_py/CostmapUpdate, with numpy data
+    written in one block."""
+    cls = _packed_classes.get(type_name)
+    if cls is None:
+        cls = _packed_classes[type_name] = _with_packed_costs(package_message_class(type_name.split("/")[1]))
+    return cls
+
+
+def _uint8_flat(data, size, what):
+    flat = np.ascontiguousarray(data, dtype=np.uint8).reshape(-1)
+    if flat.size != size:
+        raise ValueError("%s: %d costs for %d cells" % (what, flat.size, size))
+    return flat
+
+
+def costmap_raw_message(light):
+    """A publisher light Costmap (publisher.make_costmap_raw) -> costmap_2d_py/Costmap."""
+    meta = light.metadata
+    msg = packed_costs_class("costmap_2d_py/Costmap")()
+    msg.header = _header_from(light)
+    msg.metadata.map_load_time = to_time(meta.map_load_time)
+    msg.metadata.update_time = to_time(meta.update_time)
+    msg.metadata.layer = meta.layer
+    msg.metadata.resolution = meta.resolution
+    msg.metadata.size_x, msg.metadata.size_y = int(meta.size_x), int(meta.size_y)
+    _copy_pose(msg.metadata.origin, meta.origin)
+    msg.data = _uint8_flat(light.data, msg.metadata.size_x * msg.metadata.size_y, "Costmap.data")
+    return msg
+
+
+def costmap_update_message(light):
+    """A publisher light CostmapUpdate (publisher.make_costmap_update) -> costmap_2d_py/CostmapUpdate."""
+    msg = packed_costs_class("costmap_2d_py/CostmapUpdate")()
+    msg.header = _header_from(light)
+    msg.x, msg.y = int(light.x), int(light.y)
+    msg.size_x, msg.size_y = int(light.size_x), int(light.size_y)
+    msg.data = _uint8_flat(light.data, msg.size_x * msg.size_y, "CostmapUpdate.data")
+    return msg
+
+
+def costmap_raw_to_array(msg):
+    """costmap_2d_py/Costmap -> (size_y, size_x) uint8, a view of its data."""
+    meta = msg.metadata
+    return _uint8_view(msg.data, meta.size_x, meta.size_y, "Costmap.data")
+
+
+def costmap_update_to_array(msg):
+    """costmap_2d_py/CostmapUpdate -> (x, y, (size_y, size_x) uint8 window, a view of its data)."""
+    return int(msg.x), int(msg.y), _uint8_view(msg.data, msg.size_x, msg.size_y, "CostmapUpdate.data")
+
+
+def _uint8_view(data, size_x, size_y, what):
+    if isinstance(data, (bytes, bytearray, memoryview)):
+        flat = np.frombuffer(data, dtype=np.uint8)
+    else:
+        flat = np.asarray(data, dtype=np.uint8).reshape(-1)
+    if flat.size != int(size_x) * int(size_y):
+        raise ValueError("%s: %d costs for a %d x %d grid" % (what, flat.size, size_x, size_y))
+    return flat.reshape(int(size_y), int(size_x))
+
+
+def bool_message(light):
+    """{data: bool} -> std_msgs/Bool."""
+    from std_msgs.msg import Bool
+
+    return Bool(data=bool(light.data))
+
+
 def transform_from_msg(ts):
     """geometry_msgs/TransformStamped -> host.Transform (quaternion kept)."""
     t, q = ts.transform.translation, ts.transform.rotation
@@ -404,6 +512,9 @@ _TO_MESSAGE = {
     "map_msgs/OccupancyGridUpdate": update_to_message,
     "costmap_2d_py/VoxelGrid": voxel_grid_message,
     "sensor_msgs/PointCloud": point_cloud_message,
+    "costmap_2d_py/Costmap": costmap_raw_message,
+    "costmap_2d_py/CostmapUpdate": costmap_update_message,
+    "std_msgs/Bool": bool_message,
 }
 
 

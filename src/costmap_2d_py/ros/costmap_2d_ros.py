@@ -20,7 +20,9 @@ in its order:
     (searchParam of footprint_topic / published_footprint_topic), then the
     footprint from the parameters (unpadded; the padding arrives with the
     first reconfigure);
- 6. the Costmap2DPublisher on "costmap" / "costmap_updates";
+ 6. the Costmap2DPublisher on "costmap" / "costmap_updates" (and the exact
+    costs on "costmap_raw" / "costmap_raw_updates"), and the costmap's
+    services (services.py);
  7. the costmap's own dynamic_reconfigure (Costmap2D.cfg), whose first call
     sets transform_tolerance and the frequencies, resizes the grid when no
     layer locked its size, pads and re-derives the footprint, and starts the
@@ -228,6 +230,7 @@ class Costmap2DROS:
         self.last_publish_ns = 0
         self.map_update_frequency = 0.0
         self.pose_available = True  # until an update cycle finds none
+        self.update_cycles = 0  # update cycles run (for the diagnostics' rate)
         self.stop_updates = False
         self.initialized = True
         self.stopped = False
@@ -272,9 +275,17 @@ class Costmap2DROS:
 
         self.publisher = Costmap2DPublisher(private, self.layered_costmap.get_costmap(), self.global_frame,
                                             "costmap", always_send_full_costmap)
-        add_callback = getattr(self.publisher.costmap_pub, "add_subscriber_callback", None)
-        if add_callback is not None:
-            add_callback(self.publisher.on_new_subscription)
+        for publication, on_subscribe in ((self.publisher.costmap_pub, self.publisher.on_new_subscription),
+                                          (self.publisher.costmap_raw_pub, self.publisher.on_new_raw_subscription)):
+            add_callback = getattr(publication, "add_subscriber_callback", None)
+            if add_callback is not None:
+                add_callback(on_subscribe)
+
+        from .health import IsCurrentPublisher
+        from .services import CostmapServices
+
+        self.services = CostmapServices(self)
+        self.is_current_publisher = IsCurrentPublisher(self)
 
         self.stop_updates = False
         self.initialized = True
@@ -519,6 +530,7 @@ class Costmap2DROS:
         pose = self.get_robot_pose()
         self.pose_available = pose is not None
         if pose is None:
+            self.is_current_publisher.check()
             return False
         x, y, yaw, _ = pose
         mutex = self.layered_costmap.get_costmap().get_mutex()
@@ -527,12 +539,16 @@ class Costmap2DROS:
                 return False  # paused or stopped while the pose was looked up
             self.layered_costmap.update_map(x, y, yaw)
             footprint = self.padded_footprint  # the one this cycle's layers used
+        now = self.host.now()
+        self.publisher.note_update(now)
         points = footprint_mod.transform_footprint_polygon(x, y, yaw, footprint)
-        self.footprint_pub.publish(_polygon_stamped(self.global_frame, self.host.now(), points))
+        self.footprint_pub.publish(_polygon_stamped(self.global_frame, now, points))
         with mutex:
             # a pause() or stop() that came meanwhile keeps it False
             if not self.stop_updates:
                 self.initialized = True
+        self.update_cycles += 1
+        self.is_current_publisher.check()
         return True
 
     def publish_step(self):
@@ -660,12 +676,8 @@ class Costmap2DROS:
     def reset_layers(self):
         """Clear the master grid to its default value and reset every layer,
         under the master grid's mutex (as the reference): between two update
-        cycles, never inside one."""
-        top = self.layered_costmap.get_costmap()
-        with top.get_mutex():
-            top.reset_map(0, 0, top.get_size_in_cells_x(), top.get_size_in_cells_y())
-            for plugin in self.layered_costmap.get_plugins():
-                plugin.reset()
+        cycles, never inside one (LayeredCostmap.reset_layers)."""
+        self.layered_costmap.reset_layers()
 
     def shutdown(self):
         """Stop the threads and the servers and drop the topics (the
@@ -677,13 +689,16 @@ class Costmap2DROS:
         with self._configuration_lock:
             self._shut_down = True
             self._stop_update_loop()
+        self.services.shutdown()
+        self.is_current_publisher.unregister()
         for server in [self._reconfigure_server] + self._layer_servers:
             if server is not None:
                 server.shutdown()
         for plugin in self.layered_costmap.get_plugins():
             plugin.deactivate()
         for handle in (self.footprint_sub, self.footprint_pub, self.publisher.costmap_pub,
-                       self.publisher.costmap_update_pub):
+                       self.publisher.costmap_update_pub, self.publisher.costmap_raw_pub,
+                       self.publisher.costmap_raw_update_pub):
             try:
                 handle.unregister()
             except Exception:  # already gone with the node: nothing left to release
