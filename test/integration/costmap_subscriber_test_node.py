@@ -32,9 +32,11 @@ from costmap_2d_py.collision import FootprintCollisionChecker
 from costmap_2d_py.costmap_2d import Costmap2D
 from costmap_2d_py.footprint import transform_footprint
 from costmap_2d_py.msg import Costmap, CostmapUpdate
+from costmap_2d_py.ros import conversions
 from costmap_2d_py.ros.costmap_subscriber import CostmapSubscriber
 from costmap_2d_py.ros.costmap_topic_collision_checker import CostmapTopicCollisionChecker
 from costmap_2d_py.ros.footprint_subscriber import FootprintSubscriber
+from costmap_2d_py.ros.publisher import make_costmap_raw, make_costmap_update
 
 PKG = "costmap_2d_py"
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.realpath(__file__))))
@@ -45,27 +47,16 @@ POSE = (2.0, 1.5, 0.6)
 
 
 def full_msg(costs, resolution, origin):
-    msg = Costmap()
-    msg.header.frame_id = "map"
-    msg.header.stamp = rospy.Time.now()
-    msg.metadata.update_time = msg.header.stamp
-    msg.metadata.layer = "master"
-    msg.metadata.resolution = resolution
-    msg.metadata.size_y, msg.metadata.size_x = costs.shape
-    msg.metadata.origin.position.x, msg.metadata.origin.position.y = origin
-    msg.metadata.origin.orientation.w = 1.0
-    msg.data = costs.tobytes()
-    return msg
+    """The node's own Costmap message of the (size_y, size_x) uint8 costs, stamped now."""
+    now = rospy.get_time()
+    return conversions.costmap_raw_message(make_costmap_raw(
+        "map", now, "master", now, now, float(np.float32(resolution)), costs.shape[1], costs.shape[0],
+        origin[0], origin[1], costs.reshape(-1)))
 
 
 def update_msg(x, y, window):
-    msg = CostmapUpdate()
-    msg.header.frame_id = "map"
-    msg.header.stamp = rospy.Time.now()
-    msg.x, msg.y = x, y
-    msg.size_y, msg.size_x = window.shape
-    msg.data = np.ascontiguousarray(window).tobytes()
-    return msg
+    return conversions.costmap_update_message(make_costmap_update(
+        "map", rospy.get_time(), x, y, window.shape[1], window.shape[0], np.ascontiguousarray(window).reshape(-1)))
 
 
 def wait_for(condition, timeout_s=30.0):

@@ -348,7 +348,7 @@ def test_costmap_raw_message_bytes_are_genpys_and_read_back_exactly():
     # the tail: uint32 length then the 12 costs
     assert packed.getvalue()[-16:] == struct.pack("<I", 12) + light.data.tobytes()
     back = Costmap().deserialize(packed.getvalue())
-    assert conversions.costmap_raw_to_array(back).tolist() == light.data.reshape(3, 4).tolist()
+    assert conversions.costmap_to_array(back)[1].tolist() == light.data.reshape(3, 4).tolist()
     assert (back.metadata.layer, back.metadata.size_x, back.metadata.size_y) == ("master", 4, 3)
     assert back.metadata.map_load_time == genpy.Time(3, 250000000) and back.header.stamp == genpy.Time(12, 500000000)
 

@@ -17,6 +17,7 @@ from costmap_2d_py.collision import CollisionCheckerException
 from costmap_2d_py.host import InMemoryHost
 from costmap_2d_py.ros import conversions
 from costmap_2d_py.ros.costmap_subscriber import CostmapChange, CostmapSubscriber
+from costmap_2d_py.ros.publisher import make_costmap_raw, make_costmap_update
 
 TOPIC = "/costmap_node/costmap/costmap_raw"
 Costmap = conversions.package_message_class("Costmap")
@@ -27,34 +28,27 @@ def wire(msg):
     """msg as a subscriber receives it: serialized, then deserialized into a new message."""
     buff = io.BytesIO()
     msg.serialize(buff)
-    received = type(msg)()
+    received = {Costmap._type: Costmap, CostmapUpdate._type: CostmapUpdate}[msg._type]()  # the plain classes
     received.deserialize(buff.getvalue())
     return received
 
 
+def stamp_s(stamp_ns):
+    return genpy.Time(stamp_ns // 10 ** 9, stamp_ns % 10 ** 9)
+
+
 def full_msg(costs, resolution=0.05, origin=(0.0, 0.0), stamp_ns=1, frame_id="map"):
-    """A Costmap message of the (size_y, size_x) uint8 `costs`."""
-    msg = Costmap()
-    msg.header.frame_id = frame_id
-    msg.header.stamp = genpy.Time(stamp_ns // 10 ** 9, stamp_ns % 10 ** 9)
-    msg.metadata.update_time = msg.header.stamp
-    msg.metadata.layer = "master"
-    msg.metadata.resolution = resolution
-    msg.metadata.size_y, msg.metadata.size_x = costs.shape
-    msg.metadata.origin.position.x, msg.metadata.origin.position.y = origin
-    msg.metadata.origin.orientation.w = 1.0
-    msg.data = np.ascontiguousarray(costs, dtype=np.uint8).tobytes()
-    return wire(msg)
+    """A Costmap message of the (size_y, size_x) uint8 `costs`, built as the node builds its own."""
+    stamp = stamp_s(stamp_ns)
+    return wire(conversions.costmap_raw_message(make_costmap_raw(
+        frame_id, stamp, "master", stamp, stamp, float(np.float32(resolution)), costs.shape[1], costs.shape[0],
+        origin[0], origin[1], np.ascontiguousarray(costs, dtype=np.uint8).reshape(-1))))
 
 
 def update_msg(x, y, window, stamp_ns=2, frame_id="map"):
-    msg = CostmapUpdate()
-    msg.header.frame_id = frame_id
-    msg.header.stamp = genpy.Time(stamp_ns // 10 ** 9, stamp_ns % 10 ** 9)
-    msg.x, msg.y = x, y
-    msg.size_y, msg.size_x = window.shape
-    msg.data = np.ascontiguousarray(window, dtype=np.uint8).tobytes()
-    return wire(msg)
+    return wire(conversions.costmap_update_message(make_costmap_update(
+        frame_id, stamp_s(stamp_ns), x, y, window.shape[1], window.shape[0],
+        np.ascontiguousarray(window, dtype=np.uint8).reshape(-1))))
 
 
 def make(callback=None):

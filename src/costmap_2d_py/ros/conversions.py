@@ -467,25 +467,26 @@ def costmap_update_message(light):
     return msg
 
 
-def costmap_raw_to_array(msg):
-    """costmap_2d_py/Costmap -> (size_y, size_x) uint8, a view of its data."""
+def costmap_to_array(msg):
+    """costmap_2d_py/Costmap (genpy, numpy_msg or light) -> (geometry, costs).
+
+    geometry: (size_x, size_y, resolution, origin_x, origin_y), validated
+    (maps.MapDataError names the field at fault); costs: (size_y, size_x)
+    uint8, a view of the message's bytes.
+    """
     meta = msg.metadata
-    return _uint8_view(msg.data, meta.size_x, meta.size_y, "Costmap.data")
+    position = meta.origin.position
+    geometry = maps.validate_grid_info(meta.size_x, meta.size_y, meta.resolution, position.x, position.y,
+                                       fields=maps.COSTMAP_FIELDS)
+    return geometry, maps.cost_data_to_array(msg.data, geometry[0], geometry[1])
 
 
 def costmap_update_to_array(msg):
-    """costmap_2d_py/CostmapUpdate -> (x, y, (size_y, size_x) uint8 window, a view of its data)."""
-    return int(msg.x), int(msg.y), _uint8_view(msg.data, msg.size_x, msg.size_y, "CostmapUpdate.data")
-
-
-def _uint8_view(data, size_x, size_y, what):
-    if isinstance(data, (bytes, bytearray, memoryview)):
-        flat = np.frombuffer(data, dtype=np.uint8)
-    else:
-        flat = np.asarray(data, dtype=np.uint8).reshape(-1)
-    if flat.size != int(size_x) * int(size_y):
-        raise ValueError("%s: %d costs for a %d x %d grid" % (what, flat.size, size_x, size_y))
-    return flat.reshape(int(size_y), int(size_x))
+    """costmap_2d_py/CostmapUpdate -> (x, y, (size_y, size_x) uint8 window, a view of the bytes)."""
+    # the window is only checked for its form here: whether it fits is the mirror's question
+    x, y, size_x, size_y = maps.validate_update_window(msg.x, msg.y, msg.size_x, msg.size_y, math.inf, math.inf,
+                                                       fields=maps.COSTMAP_UPDATE_FIELDS)
+    return x, y, maps.cost_data_to_array(msg.data, size_x, size_y)
 
 
 def bool_message(light):
@@ -528,29 +529,3 @@ def to_message(type_name, light):
     except KeyError:
         raise ValueError("no conversion to %s (known: %s)" % (type_name, ", ".join(sorted(_TO_MESSAGE)))) from None
     return converter(light)
-
-
-# --------------------------------------------------------------------------
-# Raw costs in (costmap_2d_py/Costmap, costmap_2d_py/CostmapUpdate): the client side's decoders
-
-
-def costmap_to_array(msg):
-    """costmap_2d_py/Costmap (genpy, numpy_msg or light) -> (geometry, costs).
-
-    geometry: (size_x, size_y, resolution, origin_x, origin_y), validated
-    (maps.MapDataError names the field at fault); costs: (size_y, size_x)
-    uint8, a view of the message's bytes.
-    """
-    meta = msg.metadata
-    position = meta.origin.position
-    geometry = maps.validate_grid_info(meta.size_x, meta.size_y, meta.resolution, position.x, position.y,
-                                       fields=maps.COSTMAP_FIELDS)
-    return geometry, maps.cost_data_to_array(msg.data, geometry[0], geometry[1])
-
-
-def costmap_update_to_array(msg):
-    """costmap_2d_py/CostmapUpdate -> (x, y, (size_y, size_x) uint8 window, a view of the bytes)."""
-    # the window is only checked for its form here: whether it fits is the mirror's question
-    x, y, size_x, size_y = maps.validate_update_window(msg.x, msg.y, msg.size_x, msg.size_y, math.inf, math.inf,
-                                                       fields=maps.COSTMAP_UPDATE_FIELDS)
-    return x, y, maps.cost_data_to_array(msg.data, size_x, size_y)
