@@ -20,6 +20,12 @@
 
   map_server:=true publishes the map with the real map_server (where it is
   installed) instead of this package's map_publisher: the same map either way.
+
+  navigate:=true (the default) also runs examples/navigate.py as /navigate:
+  it drives the robot (cmd_vel) through the goals of config/demo/navigate.yaml
+  on the two costmaps' raw costs, writes its report to navigate_report
+  (JSON, when given) and exits; the robot waits for it instead of driving
+  its waypoint loop. navigate:=false: the loop, as before.
   -->
   <arg name="map_file" default="$(find costmap_2d_py)/maps/demo_floor.yaml"/>
   <arg name="use_sim_time" default="false"/>
@@ -31,6 +37,10 @@
   <arg name="keepout" default="true"/>
   <arg name="keepout_mask_file" default="$(find costmap_2d_py)/maps/demo_keepout.yaml"/>
   <arg name="output" default="log"/>
+  <arg name="navigate" default="true"/>
+  <arg name="navigate_report" default=""/>
+  <!-- the robot drives its waypoint loop unless something else drives it -->
+  <arg name="follow_waypoints" default="$(eval not navigate)"/>
 
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
 
@@ -58,6 +68,13 @@
     <rosparam file="$(find costmap_2d_py)/config/demo/sim_robot.yaml" command="load"/>
     <param name="map_file" value="$(arg map_file)"/>
     <param name="time_scale" value="$(arg time_scale)"/>
+    <param name="follow_waypoints" value="$(arg follow_waypoints)"/>
+  </node>
+
+  <node if="$(arg navigate)" name="navigate" pkg="costmap_2d_py" type="navigate.py" output="$(arg output)"
+        required="false">
+    <rosparam file="$(find costmap_2d_py)/config/demo/navigate.yaml" command="load"/>
+    <param name="report_file" value="$(arg navigate_report)"/>
   </node>
 
   <include file="$(find costmap_2d_py)/launch/move_base_costmaps.launch">

@@ -293,6 +293,16 @@ def run_by_test_node(node_file):
     return check
 
 
+def run_by_unit_test(test_file, function):
+    """Run by `function` of the unit test file `test_file`, which holds the command as an argv list."""
+    def check(page, command):
+        words = command_words(command)
+        assert any(isinstance(item, list) and runs_as_documented(item, words)
+                   for item in argv_lists(test_file, function)), "%s::%s does not run %r" % (test_file, function, command)
+        return "%s::%s" % (test_file, function)
+    return check
+
+
 def launched_by(test_file):
     """Run by the rostest `test_file`: `rosrun PKG TYPE ARGS` as one of its <node pkg type args>, `roslaunch
     PKG FILE NAME:=VALUE...` as an <include> of that launch file with exactly those <arg>s."""
@@ -348,6 +358,11 @@ COVERAGE = [
     ("rosrun costmap_2d_py fleet_bags ", page_commands_run_here("test_offline_tools_commands_write_what_the_page_says",
                                                                 OFFLINE_TOOL_COMMAND)),
     ("/usr/bin/python3 examples/get_cost_offline.py", here("test_offline_example_prints_the_documented_cost")),
+    ("/usr/bin/python3 examples/grid_planner.py", run_by_unit_test("test/unit/test_grid_planner.py",
+                                                                    "test_offline_run_plans_every_demo_goal")),
+    ("rosparam load config/demo/navigate.yaml /navigate",
+     run_by_test_node("test/integration/demo_drive_test_node.py")),
+    ("/usr/bin/python3 examples/navigate.py", run_by_test_node("test/integration/demo_drive_test_node.py")),
 ]
 
 

@@ -9,12 +9,13 @@ import time
 import numpy as np
 import rospy
 import tf2_ros
-from geometry_msgs.msg import TransformStamped
+from geometry_msgs.msg import TransformStamped, Twist
 from nav_msgs.msg import MapMetaData, OccupancyGrid, Odometry
 from nav_msgs.srv import GetMap, GetMapResponse
 from rosgraph_msgs.msg import Clock
 from rospy.numpy_msg import numpy_msg
 from sensor_msgs.msg import LaserScan, PointCloud2, PointField
+from std_msgs.msg import Float32
 from tf2_msgs.msg import TFMessage
 
 from .conversions import time_from_ns
@@ -142,6 +143,23 @@ class SimRobotNode(_RigNode):
         self._scan_pub = rospy.Publisher(scan_topic, numpy_msg(LaserScan), queue_size=5)
         self._cloud_pub = rospy.Publisher(cloud_topic, numpy_msg(PointCloud2), queue_size=2)
         self._static = tf2_ros.StaticTransformBroadcaster()
+
+    def follow_velocity_commands(self, cmd_vel_topic):
+        """Subscribe geometry_msgs/Twist on cmd_vel_topic, and advertise ~clearance (std_msgs/Float32)."""
+        self._clearance_pub = rospy.Publisher("~clearance", Float32, queue_size=10)
+        self._command = None  # ((v, w), ROS time of arrival in ns), swapped whole by rospy's thread
+
+        def on_twist(msg):
+            self._command = ((float(msg.linear.x), float(msg.angular.z)), self.now_ns())
+
+        self._cmd_vel_sub = rospy.Subscriber(cmd_vel_topic, Twist, on_twist, queue_size=1)
+
+    def velocity_command(self):
+        """The last velocity command and when it came: ((v m/s, w rad/s), t_ns), or None before one."""
+        return self._command
+
+    def publish_clearance(self, metres):
+        self._clearance_pub.publish(Float32(data=float(metres)))
 
     def send_static_transforms(self, transforms):
         """[(parent, child, (x, y, z), (qx, qy, qz, qw))], latched on /tf_static, stamped 0."""

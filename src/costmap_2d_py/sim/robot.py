@@ -5,9 +5,16 @@
 The world is the map_server map ~map_file (every occupied cell a column
 ~wall_height tall) plus ~obstacles that the map does not show (boxes and
 cylinders, see sim/world.py's SimWorld.add_obstacles), so that the costmap's sensor
-layers have something of their own to mark. The robot follows the closed
-loop ~waypoints ([[x, y], ...] in the map frame) with pure pursuit at
-~speed m/s, starting on the first waypoint facing the second.
+layers have something of their own to mark, and ~appearing_obstacles: the
+same, each with `appear_within` (metres), put into the world when the robot
+first comes that close to its (x, y) (a box that turns up in the robot's
+way). The robot follows the closed loop ~waypoints ([[x, y], ...] in the
+map frame) with pure pursuit at ~speed m/s, starting on the first waypoint
+facing the second (or at ~start_pose [x, y, yaw] without waypoints;
+with ~follow_waypoints false it waits there for commands), until
+a geometry_msgs/Twist arrives on ~cmd_vel_topic (cmd_vel): from then on it
+drives at the commanded linear.x and angular.z, and stands still when the
+last command is older than ~cmd_vel_timeout seconds.
 
 Published:
 * tf: ~map_frame -> ~odom_frame (static, ~odom_offset [x, y, yaw]: the
@@ -17,6 +24,10 @@ Published:
   ~base_frame -> ~camera_frame (~camera_pose [x, y, z, pitch]) ->
   ~optical_frame (the REP 103 optical rotation);
 * ~odom_topic (nav_msgs/Odometry) with each odom -> base_link transform;
+* ~clearance (std_msgs/Float32) with each of them: the distance in metres
+  from the robot's ~footprint ([[x, y], ...], base frame) to the nearest
+  column of the world (sim.SimWorld.clearance; 0 inside one, 3 when none
+  is within 3 m): the ground truth the demo reports;
 * ~scan_topic (sensor_msgs/LaserScan) at ~scan_rate (12.5 Hz): ~laser/beams
   (720) beams over ~laser/fov_deg (270), range_max ~laser/range_max (8 m),
   gaussian noise ~laser/noise_std, +inf where nothing is within range and
@@ -44,6 +55,7 @@ import time
 
 import numpy as np
 
+from ..footprint import transform_footprint
 from ..host import matrix_to_quaternion
 from ..map_io import MapFormatError, load_map
 from . import world as sim
@@ -73,14 +85,35 @@ DEFAULTS = {
     "scan_topic": "scan",
     "cloud_topic": "camera/depth/points",
     "odom_topic": "odom",
+    "follow_waypoints": True,
+    "cmd_vel_topic": "cmd_vel",
+    "cmd_vel_timeout": 0.5,
+    "footprint": [[0.25, 0.2], [0.25, -0.2], [-0.25, -0.2], [-0.25, 0.2]],
 }
 LASER_DEFAULTS = {"beams": 720, "fov_deg": 270.0, "range_min": 0.05, "range_max": 8.0, "noise_std": 0.01,
                   "dropout_rate": 0.005}
 NS_PER_S = 10 ** 9
 # the private parameters the robot reads besides DEFAULTS
-EXTRA_PARAMS = ("map_file", "waypoints", "obstacles", "laser", "camera", "start_pose")
+EXTRA_PARAMS = ("map_file", "waypoints", "obstacles", "appearing_obstacles", "laser", "camera", "start_pose")
 CAMERA_DEFAULTS = {"width": 80, "height": 60, "hfov_deg": 58.0, "vfov_deg": 45.0, "min_depth": 0.3,
                    "max_depth": 4.0, "noise_std": 0.002, "noise_quadratic": 0.002}
+
+
+def _appearing(specs):
+    """~appearing_obstacles checked now (the world gets them later): each an
+    obstacle of SimWorld.add_obstacles with a number `appear_within` >= 0."""
+    probe = sim.SimWorld(np.zeros((1, 1), dtype=np.float32), 1.0)
+    checked = []
+    for i, spec in enumerate(specs):
+        try:
+            within = float(spec["appear_within"])
+            if not (math.isfinite(within) and within >= 0.0):
+                raise ValueError("appear_within must be a number >= 0")
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError("~appearing_obstacles %d (%r): %s" % (i, spec, exc)) from None
+        probe.add_obstacles([spec])
+        checked.append(dict(spec))
+    return checked
 
 
 def _pose2d_matrix(x, y, yaw):
@@ -99,7 +132,8 @@ def _numbers(name, value, count):
 
 class SimRobot:
     """The robot, its world and its sensors; `params` holds the private
-    parameters (DEFAULTS plus map_file, waypoints, obstacles, laser, camera)."""
+    parameters (DEFAULTS plus map_file, waypoints, obstacles,
+    appearing_obstacles, laser, camera, start_pose)."""
 
     def __init__(self, params, grid):
         p = dict(DEFAULTS)
@@ -108,6 +142,11 @@ class SimRobot:
         self.map_file = params.get("map_file", "")
         self.world = sim.SimWorld.from_map(grid, wall_height=float(p["wall_height"]))
         self.world.add_obstacles(params.get("obstacles") or [])
+        self.pending_obstacles = _appearing(params.get("appearing_obstacles") or [])
+        self.appeared = []
+        self.footprint = np.array([_numbers("footprint", point, 2) for point in p["footprint"]])
+        if self.footprint.shape[0] < 3:
+            raise ValueError("~footprint must have at least 3 points, got %r" % (p["footprint"],))
         waypoints = params.get("waypoints") or []
         self.driver = sim.PurePursuit(waypoints, speed=float(p["speed"]), lookahead=float(p["lookahead"]),
                                       max_angular_speed=float(p["max_angular_speed"])) if waypoints else None
@@ -125,6 +164,7 @@ class SimRobot:
         self.odom_offset = _numbers("odom_offset", p["odom_offset"], 3)
         self.laser_pose = _numbers("laser_pose", p["laser_pose"], 4)
         self.camera_pose = _numbers("camera_pose", p["camera_pose"], 4)
+        self.follow_waypoints = bool(p["follow_waypoints"])
         if self.driver is not None:
             self.x, self.y, self.yaw = self.driver.start_pose()
         else:
@@ -135,13 +175,29 @@ class SimRobot:
         self.camera_rotation = sim.rotation_rpy(0.0, self.camera_pose[3], 0.0)
         self.optical_rotation = sim.rotation_rpy(*sim.OPTICAL_IN_CAMERA_RPY)
 
-    def drive(self, dt):
-        """Advance the robot by dt seconds (nothing moves without waypoints)."""
-        if self.driver is None or dt <= 0.0:
+    def drive(self, dt, velocity=None):
+        """Advance the robot by dt seconds: at `velocity` (v m/s, w rad/s) when
+        given, else along the waypoints (nothing moves without them). Returns
+        the appearing obstacles that came into the world on the way."""
+        if dt <= 0.0 or (velocity is None and (self.driver is None or not self.follow_waypoints)):
             self.v = self.w = 0.0
-            return
-        self.v, self.w = self.driver.command(self.x, self.y, self.yaw)
+            return []
+        if velocity is not None:
+            self.v, self.w = float(velocity[0]), float(velocity[1])
+        else:
+            self.v, self.w = self.driver.command(self.x, self.y, self.yaw)
         self.x, self.y, self.yaw = sim.integrate_unicycle(self.x, self.y, self.yaw, self.v, self.w, dt)
+        near = [spec for spec in self.pending_obstacles
+                if math.hypot(float(spec["x"]) - self.x, float(spec["y"]) - self.y) <= float(spec["appear_within"])]
+        if near:
+            self.world.add_obstacles(near)
+            self.pending_obstacles = [spec for spec in self.pending_obstacles if spec not in near]
+            self.appeared.extend(near)
+        return near
+
+    def clearance(self, max_distance=3.0):
+        """Metres from the footprint at the current pose to the nearest column of the world."""
+        return self.world.clearance(transform_footprint(self.x, self.y, self.yaw, self.footprint), max_distance)
 
     def odom_pose(self):
         """(x, y, yaw) of base_link in the odom frame: inverse(map->odom) * map->base."""
@@ -210,6 +266,8 @@ def run(robot, node):
     scan_every = every_ticks(clock_rate, float(p["scan_rate"]))
     cloud_every = every_ticks(clock_rate, float(p["cloud_rate"]))
     node.advertise(own_clock, p["odom_topic"], p["scan_topic"], p["cloud_topic"])
+    node.follow_velocity_commands(p["cmd_vel_topic"])
+    cmd_vel_timeout_ns = int(round(float(p["cmd_vel_timeout"]) * NS_PER_S))
     node.send_static_transforms(static_transforms(robot))
     node.loginfo("sim_robot: %s, %d waypoints, %s time%s" % (
         robot.map_file, 0 if robot.driver is None else len(robot.driver.starts),
@@ -241,11 +299,19 @@ def run(robot, node):
         last_stamp_ns = stamp_ns
         if tf_every and tick % tf_every == 0:
             if last_drive_ns is not None:
-                robot.drive((stamp_ns - last_drive_ns) / NS_PER_S)
+                velocity = None
+                command = node.velocity_command()
+                if command is not None:
+                    (v, w), at_ns = command
+                    velocity = (v, w) if stamp_ns - at_ns <= cmd_vel_timeout_ns else (0.0, 0.0)
+                for spec in robot.drive((stamp_ns - last_drive_ns) / NS_PER_S, velocity):
+                    node.loginfo("sim_robot: a %s appeared at (%g, %g)" % (spec.get("type", "box"), spec["x"],
+                                                                           spec["y"]))
             last_drive_ns = stamp_ns
             x, y, yaw = robot.odom_pose()
             node.publish_odometry(p["odom_frame"], p["base_frame"], stamp_ns, x, y, sim.yaw_quaternion(yaw),
                                   robot.v, robot.w)
+            node.publish_clearance(robot.clearance())
         if scan_every and tick % scan_every == 0:
             node.publish_scan(p["laser_frame"], stamp_ns, robot.laser, scan_every / clock_rate, robot.scan())
         if cloud_every and tick % cloud_every == 0:
