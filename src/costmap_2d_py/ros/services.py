@@ -26,6 +26,7 @@ import math
 import numpy as np
 
 from .. import cost_values
+from ..collision import FootprintCollisionChecker
 from .. import footprint as footprint_mod
 from .. import host as host_mod
 
@@ -58,35 +59,6 @@ def _names(request):
         if not isinstance(name, str) or not name:
             raise RequestError("plugins[%d]: %r is not a layer name" % (index, name))
     return names
-
-
-def footprint_cost(costmap, footprint_world):
-    """Nav2's FootprintCollisionChecker::footprintCost on `costmap`: the
-    footprint's vertices ((N, 2) metres, global frame) to cells, each edge
-    (the closing one last) traced with the grid's line cells; an edge's
-    cost is LETHAL when it crosses a lethal cell, else its highest cost; the
-    footprint's cost is the highest edge cost, stopping at the first edge
-    that makes it LETHAL. A vertex off the map costs LETHAL."""
-    points = np.asarray(footprint_world, dtype=np.float64).reshape(-1, 2)
-    if points.shape[0] == 0:
-        return float(cost_values.LETHAL_OBSTACLE)
-    mx, my, valid = costmap.world_to_map_array(points[:, 0], points[:, 1])
-    if not valid.all():
-        return float(cost_values.LETHAL_OBSTACLE)
-    grid = costmap.costmap
-    lethal = cost_values.LETHAL_OBSTACLE
-    count = points.shape[0]
-    cost = 0
-    for i in range(count):
-        # edges i -> i + 1, then the last vertex back to the first
-        j = i + 1 if i + 1 < count else 0
-        cells = costmap.raytrace_line(int(mx[i]), int(my[i]), int(mx[j]), int(my[j]))
-        edge = grid[cells[:, 1], cells[:, 0]]
-        edge_cost = lethal if (edge == lethal).any() else int(edge.max())
-        cost = max(cost, edge_cost)
-        if cost == lethal:
-            break
-    return float(cost)
 
 
 class _Handlers:
@@ -211,7 +183,7 @@ class CostmapServices(_Handlers):
                 x, y, yaw = pose
                 if use_footprint:
                     oriented = footprint_mod.transform_footprint(x, y, yaw, footprint)
-                    costs.append(footprint_cost(costmap, oriented))
+                    costs.append(FootprintCollisionChecker(costmap).footprint_cost(oriented))
                     continue
                 cell = costmap.world_to_map(x, y)
                 if cell is None:

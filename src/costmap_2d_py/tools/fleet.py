@@ -27,6 +27,7 @@ import time
 
 import numpy as np
 
+from ..collision import FootprintCollisionChecker
 from ..cost_values import FREE_SPACE, INSCRIBED_INFLATED_OBSTACLE, LETHAL_OBSTACLE, NO_INFORMATION
 
 # --------------------------------------------------------------------------
@@ -65,20 +66,11 @@ def cost_classes(costs):
 
 
 def footprint_cost(costmap, footprint):
-    """The highest cost on the outline of `footprint` ((N, 2) metres in the
-    costmap's frame) on `costmap` (a Costmap2D), as Nav2's
-    FootprintCollisionChecker::footprintCost counts it: the cells of each
-    edge (costmap_2d's polygon outline), and LETHAL_OBSTACLE when a vertex
-    lies off the grid. Returns an int 0..255."""
-    points = np.asarray(footprint, dtype=np.float64)
-    if points.ndim != 2 or points.shape[0] == 0 or points.shape[1] < 2:
-        raise ValueError("footprint must be (N, 2) metres, got shape %s" % (points.shape,))
-    mx, my, valid = costmap.world_to_map_array(points[:, 0], points[:, 1])
-    if not np.all(valid):
-        return LETHAL_OBSTACLE
-    cells = costmap.polygon_outline_cells(np.stack([mx, my], axis=1))
-    grid = costmap.char_map_view()
-    return int(grid[cells[:, 1], cells[:, 0]].max())
+    """The cost of `footprint` ((N, 2) metres in the costmap's frame) on
+    `costmap` (a Costmap2D) by Nav2's rule (collision.FootprintCollisionChecker):
+    the outline's highest cost, LETHAL_OBSTACLE when a vertex lies off the
+    grid. Returns an int 0..255."""
+    return int(FootprintCollisionChecker(costmap).footprint_cost(footprint))
 
 
 class PathRecorder:
