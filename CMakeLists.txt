@@ -1,5 +1,5 @@
 # Build description of costmap_2d_py: a pure-Python catkin package with its
-# messages and services, five dynamic_reconfigure configs and rostest integration tests.
+# messages and services, six dynamic_reconfigure configs and rostest integration tests.
 cmake_minimum_required(VERSION 3.0.2)
 project(costmap_2d_py)
 
@@ -35,6 +35,7 @@ generate_dynamic_reconfigure_options(
   cfg/GenericPlugin.cfg
   cfg/InflationPlugin.cfg
   cfg/ObstaclePlugin.cfg
+  cfg/RangeSensorLayer.cfg
   cfg/VoxelPlugin.cfg
 )
 

@@ -14,7 +14,7 @@ import pytest
 from costmap_2d_py.tools import replay
 
 DATA = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data", "conformance")
-CASES = ["static_only", "local_laser", "voxel_cloud", "pre_hydro"]
+CASES = ["static_only", "local_laser", "voxel_cloud", "pre_hydro", "range_sonar_ring"]
 
 
 NS = "/costmap_node/costmap/"

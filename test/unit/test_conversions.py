@@ -229,6 +229,36 @@ def test_voxel_grid_generated_from_the_msg_file():
     assert "MSG: geometry_msgs/Point32" in cls._full_text
 
 
+def test_raw_cost_classes_generated_from_the_msg_files():
+    costmap = conversions._generate_message_class("Costmap")
+    assert costmap._type == "costmap_2d_py/Costmap"
+    assert costmap.__slots__ == ["header", "metadata", "data"]
+    assert "MSG: costmap_2d_py/CostmapMetaData" in costmap._full_text
+    update = conversions.package_message_class("CostmapUpdate")
+    assert update.__slots__ == ["header", "x", "y", "size_x", "size_y", "data"]
+
+
+def test_raw_costs_decode_from_the_message_bytes():
+    msg = conversions.package_message_class("Costmap")()
+    msg.metadata.size_x, msg.metadata.size_y, msg.metadata.resolution = 3, 2, 0.25
+    msg.metadata.origin.position.x, msg.metadata.origin.position.y = -1.0, 2.0
+    msg.data = bytes([0, 1, 252, 253, 254, 255])
+    back = deserialize(type(msg), serialize(msg))
+    geometry, costs = conversions.costmap_to_array(back)
+    assert geometry == (3, 2, 0.25, -1.0, 2.0)
+    assert costs.dtype == np.uint8 and costs.tolist() == [[0, 1, 252], [253, 254, 255]]
+    assert np.shares_memory(costs, np.frombuffer(back.data, np.uint8))
+    back.metadata.origin.position.x = float("nan")
+    with pytest.raises(MapDataError, match="metadata.origin.position.x"):
+        conversions.costmap_to_array(back)
+    update = conversions.package_message_class("CostmapUpdate")(x=4, y=5, size_x=2, size_y=1, data=b"\x07\x08")
+    x, y, window = conversions.costmap_update_to_array(deserialize(type(update), serialize(update)))
+    assert (x, y, window.tolist()) == (4, 5, [[7, 8]])
+    update.size_x = 3
+    with pytest.raises(MapDataError, match="len\\(data\\) is 2"):
+        conversions.costmap_update_to_array(update)
+
+
 def test_voxel_grid_message_round_trip():
     columns = np.array([[0, 1, 2], [2 ** 31, 2 ** 32 - 1, 7]], dtype=np.uint32)
     msg = conversions.voxel_grid_message({
@@ -332,7 +362,7 @@ def test_costmap_raw_message_bytes_are_genpys_and_read_back_exactly():
     # the tail: uint32 length then the 12 costs
     assert packed.getvalue()[-16:] == struct.pack("<I", 12) + light.data.tobytes()
     back = Costmap().deserialize(packed.getvalue())
-    assert conversions.costmap_raw_to_array(back).tolist() == light.data.reshape(3, 4).tolist()
+    assert conversions.costmap_to_array(back)[1].tolist() == light.data.reshape(3, 4).tolist()
     assert (back.metadata.layer, back.metadata.size_x, back.metadata.size_y) == ("master", 4, 3)
     assert back.metadata.map_load_time == genpy.Time(3, 250000000) and back.header.stamp == genpy.Time(12, 500000000)
 

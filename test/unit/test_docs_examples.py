@@ -293,6 +293,16 @@ def run_by_test_node(node_file):
     return check
 
 
+def run_by_unit_test(test_file, function):
+    """Run by `function` of the unit test file `test_file`, which holds the command as an argv list."""
+    def check(page, command):
+        words = command_words(command)
+        assert any(isinstance(item, list) and runs_as_documented(item, words)
+                   for item in argv_lists(test_file, function)), "%s::%s does not run %r" % (test_file, function, command)
+        return "%s::%s" % (test_file, function)
+    return check
+
+
 def launched_by(test_file):
     """Run by the rostest `test_file`: `rosrun PKG TYPE ARGS` as one of its <node pkg type args>, `roslaunch
     PKG FILE NAME:=VALUE...` as an <include> of that launch file with exactly those <arg>s."""
@@ -327,7 +337,7 @@ def sourced_by_the_makefile(page, command):
 
 
 # what runs each documented command (the first prefix that matches wins)
-OFFLINE_TOOL_COMMAND = r"rosrun costmap_2d_py (replay|render) (?!--topic)"
+OFFLINE_TOOL_COMMAND = r"rosrun costmap_2d_py (replay|render|fleet_bags) (?!--topic)"
 COVERAGE = [
     ("make ", make_target),
     ("source build/ws/devel/setup.bash", sourced_by_the_makefile),
@@ -345,7 +355,14 @@ COVERAGE = [
                                                             OFFLINE_TOOL_COMMAND)),
     ("rosrun costmap_2d_py render ", page_commands_run_here("test_offline_tools_commands_write_what_the_page_says",
                                                             OFFLINE_TOOL_COMMAND)),
+    ("rosrun costmap_2d_py fleet_bags ", page_commands_run_here("test_offline_tools_commands_write_what_the_page_says",
+                                                                OFFLINE_TOOL_COMMAND)),
     ("/usr/bin/python3 examples/get_cost_offline.py", here("test_offline_example_prints_the_documented_cost")),
+    ("/usr/bin/python3 examples/grid_planner.py", run_by_unit_test("test/unit/test_grid_planner.py",
+                                                                    "test_offline_run_plans_every_demo_goal")),
+    ("rosparam load config/demo/navigate.yaml /navigate",
+     run_by_test_node("test/integration/demo_drive_test_node.py")),
+    ("/usr/bin/python3 examples/navigate.py", run_by_test_node("test/integration/demo_drive_test_node.py")),
 ]
 
 
@@ -391,9 +408,11 @@ def test_offline_tools_commands_write_what_the_page_says():
                 continue
             shell = in_devel(command) if have_devel else rosrun_as_script(command)
             outputs[command] = run(shell, shell=True).stdout.strip().splitlines()[-1]
-    replays = [c for c in outputs if " replay " in c]
+    replays = [c for c in outputs if " replay " in c and "--workers" not in c]
     renders = [c for c in outputs if " render " in c]
-    assert len(replays) == 2 and len(renders) == 4
+    fleet = [c for c in outputs if " fleet_bags " in c or "--workers" in c]
+    assert len(replays) == 2 and len(renders) == 4 and len(fleet) == 3
+    check_fleet_commands(fleet, outputs)
     stated = re.findall(r"prints `(replayed [^`]+)`", read("doc/offline_tools.md"))
     assert stated == [outputs[replays[0]]] == ["replayed 22 ticks; grid 400x400 at 0.050 m in map -> build/docs/static_only"]
     for case in ("static_only", "local_laser"):
@@ -416,6 +435,31 @@ def test_offline_tools_commands_write_what_the_page_says():
         assert outputs[command].startswith("wrote %s (" % png) and outputs[command].endswith(" cells)")
         with open(os.path.join(REPO, png), "rb") as handle:
             assert handle.read(8) == b"\x89PNG\r\n\x1a\n"
+
+
+def check_fleet_commands(commands, outputs):
+    """The fleet section: the bags, the summary of a glob of them, the
+    comparison; each prints the line the page says and writes its tables."""
+    page = read("doc/offline_tools.md")
+    stated = re.findall(r"prints `((?:wrote|replayed|compared) [^`]+ -> build/docs/fleet[^`]*|wrote \d+ bags[^`]+)`",
+                        page) + re.findall(r"second `(replayed [^`]+)`", page)
+    assert sorted(outputs[c] for c in commands) == sorted(stated)
+    bags = sorted(glob.glob(os.path.join(DOC_OUT, "fleet_bags", "*.bag")))
+    assert [os.path.basename(b) for b in bags] == ["drive_0.bag", "drive_1.bag", "drive_2.bag"]
+    with open(os.path.join(DOC_OUT, "fleet", "summary.md")) as handle:
+        lines = handle.read().splitlines()
+    assert len(lines) == 2 + 3 and all("| ok |" in line for line in lines[2:])
+    for name in ("drive_0", "drive_1", "drive_2"):
+        grid = np.load(os.path.join(DOC_OUT, "fleet", name, "costmap.npy"))
+        assert grid.shape == (160, 160) and grid.dtype == np.int8
+        for folder in ("a", "b"):
+            assert os.path.exists(os.path.join(DOC_OUT, "fleet_compare", name, folder, "costmap.npy"))
+        # configuration A of the comparison is the summary run's grid
+        assert np.array_equal(np.load(os.path.join(DOC_OUT, "fleet_compare", name, "a", "costmap.npy")), grid)
+        with open(os.path.join(DOC_OUT, "fleet_compare", name, "difference.png"), "rb") as handle:
+            assert handle.read(8) == b"\x89PNG\r\n\x1a\n"
+    with open(os.path.join(DOC_OUT, "fleet_compare", "compare.md")) as handle:
+        assert len(handle.read().splitlines()) == 2 + 3
 
 
 def test_rospack_and_rosmsg_commands():
@@ -536,6 +580,7 @@ def documented_parameters_as_read():
     from costmap_2d_py.layers.denoise_layer import DenoiseLayer
     from costmap_2d_py.layers.inflation_layer import InflationLayer
     from costmap_2d_py.layers.obstacle_layer import ObstacleLayer
+    from costmap_2d_py.layers.range_sensor_layer import RangeSensorLayer
     from costmap_2d_py.layers.static_layer import StaticLayer
     from costmap_2d_py.layers.voxel_layer import VoxelLayer
     from costmap_2d_py.ros import node
@@ -575,6 +620,8 @@ def documented_parameters_as_read():
     found["Voxel layer"] = {0: (ns, reads, context)}
     ns, reads, context, _ = layer_reads(InflationLayer)
     found["Inflation layer"] = {0: (ns, reads, context)}
+    ns, reads, context, _ = layer_reads(RangeSensorLayer)
+    found["Range sensor layer"] = {0: (ns, reads, dict(context, **{'`["/sonar"]`': ["/sonar"]}))}
     ns, reads, context, _ = layer_reads(DenoiseLayer)
     found["Denoise layer"] = {0: (ns, reads, context)}
     # the speed filter reads the common filter parameters and its own; the info topic must be set to start
@@ -638,7 +685,7 @@ def documented_value(text):
 def reconfigure_fields():
     """section -> {name: (default, min, max)} from the code's own cfg tables."""
     from costmap_2d_py.host import InMemoryHost
-    from costmap_2d_py.layers import inflation_layer, voxel_layer
+    from costmap_2d_py.layers import inflation_layer, range_sensor_layer, voxel_layer
     from costmap_2d_py.layers.obstacle_layer import ObstacleLayer
     from costmap_2d_py.ros.reconfigure import COSTMAP_2D_FIELDS
 
@@ -651,6 +698,7 @@ def reconfigure_fields():
         "Obstacle layer": {n: (d, None, None) for n, d in obstacle_defaults.items()},
         "Voxel layer": {n: (d, lo, hi) for n, (_, d, lo, hi) in voxel_layer.CONFIG_FIELDS.items()},
         "Inflation layer": dict(inflation_layer._CONFIG),
+        "Range sensor layer": {n: (d, lo, hi) for n, _, d, lo, hi in range_sensor_layer.CONFIG_FIELDS},
     }
 
 
@@ -670,7 +718,7 @@ def test_documented_reconfigure_defaults_and_ranges_are_the_codes():
             if bounds.group(2):
                 assert float(bounds.group(2)) == high, "%s %s: max" % (section, name)
         checked += 1
-    assert checked == 11 + 1 + 4 + 9 + 4
+    assert checked == 11 + 1 + 4 + 9 + 4 + 7
 
 
 def test_documented_static_layer_defaults_are_the_codes():
@@ -703,6 +751,7 @@ SECTION_MODULES = {
     "Obstacle layer": ["layers/obstacle_layer.py"],
     "Voxel layer": ["layers/voxel_layer.py"],
     "Inflation layer": ["layers/inflation_layer.py"],
+    "Range sensor layer": ["layers/range_sensor_layer.py"],
     "Denoise layer": ["layers/denoise_layer.py"],
     "Costmap filters: keepout and speed": ["filters/costmap_filter.py", "filters/speed_filter.py"],
 }

@@ -12,6 +12,7 @@ from nav_msgs.msg import OccupancyGrid
 from roscpp.srv import SetLoggerLevel
 from rosgraph_msgs.msg import Log
 from rospy.numpy_msg import numpy_msg
+from std_msgs.msg import Float32
 
 from .conversions import occupancy_grid_to_array, occupancy_grid_update_to_array, polygon_to_array
 
@@ -64,6 +65,11 @@ class DemoMonitor:
             on_map(msg.info.width, msg.info.height, msg.info.resolution)
 
         self._subscribers.append(rospy.Subscriber(topic, numpy_msg(OccupancyGrid), callback, queue_size=1))
+
+    def watch_float(self, topic, on_value):
+        """on_value(float) for each std_msgs/Float32 on `topic`."""
+        self._subscribers.append(rospy.Subscriber(topic, Float32, lambda msg: on_value(float(msg.data)),
+                                                  queue_size=100))
 
     def count_messages(self, topic, on_message):
         """on_message() for each message on `topic`, of any type, not decoded."""

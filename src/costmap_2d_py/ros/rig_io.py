@@ -9,12 +9,13 @@ import time
 import numpy as np
 import rospy
 import tf2_ros
-from geometry_msgs.msg import TransformStamped
+from geometry_msgs.msg import TransformStamped, Twist
 from nav_msgs.msg import MapMetaData, OccupancyGrid, Odometry
 from nav_msgs.srv import GetMap, GetMapResponse
 from rosgraph_msgs.msg import Clock
 from rospy.numpy_msg import numpy_msg
 from sensor_msgs.msg import LaserScan, PointCloud2, PointField
+from std_msgs.msg import Float32
 from tf2_msgs.msg import TFMessage
 
 from .conversions import time_from_ns
@@ -55,6 +56,21 @@ def cloud_message(points, frame_id, t_ns):
     msg.data = packed.tobytes()  # uint8[] goes out as bytes
     msg.is_dense = bool(np.isfinite(points).all())
     return msg
+
+
+def scan_message(frame, t_ns, laser, scan_time, ranges):
+    """numpy_msg(sensor_msgs/LaserScan) of `laser`'s geometry (a
+    sim.world.LaserModel) with `ranges` (float32), no intensities."""
+    scan = numpy_msg(LaserScan)()
+    scan.header.frame_id, scan.header.stamp = frame, time_from_ns(t_ns)
+    scan.angle_min, scan.angle_max = laser.angle_min, laser.angle_max
+    scan.angle_increment = laser.angle_increment
+    scan.time_increment = 0.0
+    scan.scan_time = scan_time
+    scan.range_min, scan.range_max = laser.range_min, laser.range_max
+    scan.ranges = np.asarray(ranges, dtype=np.float32)
+    scan.intensities = np.zeros(0, dtype=np.float32)
+    return scan
 
 
 def grid_message(grid, stamp):
@@ -128,6 +144,23 @@ class SimRobotNode(_RigNode):
         self._cloud_pub = rospy.Publisher(cloud_topic, numpy_msg(PointCloud2), queue_size=2)
         self._static = tf2_ros.StaticTransformBroadcaster()
 
+    def follow_velocity_commands(self, cmd_vel_topic):
+        """Subscribe geometry_msgs/Twist on cmd_vel_topic, and advertise ~clearance (std_msgs/Float32)."""
+        self._clearance_pub = rospy.Publisher("~clearance", Float32, queue_size=10)
+        self._command = None  # ((v, w), ROS time of arrival in ns), swapped whole by rospy's thread
+
+        def on_twist(msg):
+            self._command = ((float(msg.linear.x), float(msg.angular.z)), self.now_ns())
+
+        self._cmd_vel_sub = rospy.Subscriber(cmd_vel_topic, Twist, on_twist, queue_size=1)
+
+    def velocity_command(self):
+        """The last velocity command and when it came: ((v m/s, w rad/s), t_ns), or None before one."""
+        return self._command
+
+    def publish_clearance(self, metres):
+        self._clearance_pub.publish(Float32(data=float(metres)))
+
     def send_static_transforms(self, transforms):
         """[(parent, child, (x, y, z), (qx, qy, qz, qw))], latched on /tf_static, stamped 0."""
         self._static.sendTransform([transform_stamped(parent, child, 0, xyz, q)
@@ -149,16 +182,7 @@ class SimRobotNode(_RigNode):
 
     def publish_scan(self, frame, t_ns, laser, scan_time, ranges):
         """A LaserScan of `laser`'s geometry (a sim.world.LaserModel) with `ranges` (float32)."""
-        scan = numpy_msg(LaserScan)()
-        scan.header.frame_id, scan.header.stamp = frame, time_from_ns(t_ns)
-        scan.angle_min, scan.angle_max = laser.angle_min, laser.angle_max
-        scan.angle_increment = laser.angle_increment
-        scan.time_increment = 0.0
-        scan.scan_time = scan_time
-        scan.range_min, scan.range_max = laser.range_min, laser.range_max
-        scan.ranges = np.asarray(ranges, dtype=np.float32)
-        scan.intensities = np.zeros(0, dtype=np.float32)
-        self._scan_pub.publish(scan)
+        self._scan_pub.publish(scan_message(frame, t_ns, laser, scan_time, ranges))
 
     def publish_cloud(self, frame, t_ns, points):
         self._cloud_pub.publish(cloud_message(points, frame, t_ns))
