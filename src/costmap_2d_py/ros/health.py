@@ -145,7 +145,12 @@ class CostmapDiagnostics:
                 task = SourceStatus(costmap_ros, layer, source, buffer, DiagnosticStatus)
                 self.tasks.append(task)
                 self.updater.add("%s/%s/%s" % (costmap_ros.get_name(), layer.get_short_name(), source), task.fill)
-        self._timer = rospy.Timer(rospy.Duration(TIMER_PERIOD_S), lambda event: self.updater.update())
+        self._timer = rospy.Timer(rospy.Duration(TIMER_PERIOD_S), self._on_timer)
+
+    def _on_timer(self, _event):
+        # nothing is built while nobody listens on /diagnostics
+        if self.updater.publisher.get_num_connections() > 0:
+            self.updater.update()
 
     def shutdown(self):
         self._timer.shutdown()
