@@ -282,4 +282,9 @@ def main():
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # Run the module under its own name, as navigate.py and the tests import
+    # it: numba's on-disk cache records the module a kernel was compiled in,
+    # and an entry written from "__main__" does not load elsewhere.
+    import grid_planner  # noqa: E402  (this file, beside the script)
+
+    sys.exit(grid_planner.main())

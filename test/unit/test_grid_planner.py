@@ -9,6 +9,7 @@ import importlib.util
 import math
 import os
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -18,6 +19,10 @@ from costmap_2d_py.costmap_2d import Costmap2D
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 _spec = importlib.util.spec_from_file_location("grid_planner", os.path.join(REPO, "examples", "grid_planner.py"))
 grid_planner = importlib.util.module_from_spec(_spec)
+# Registered under its name before it runs, as `import grid_planner` does: numba's
+# cache entries name the module their kernels came from ("<dynamic>" otherwise,
+# which the example run and navigate.py cannot load).
+sys.modules["grid_planner"] = grid_planner
 _spec.loader.exec_module(grid_planner)
 
 
