@@ -29,23 +29,8 @@ UNKNOWN = VoxelStatus.UNKNOWN
 MARKED = VoxelStatus.MARKED
 
 
-def _as_uint(value, what):
-    # The reference takes unsigned ints; a negative or fractional value is a
-    # caller's mistake, not something to round.
-    if isinstance(value, (bool, np.bool_)):
-        raise TypeError("%s must be an integer, got %r" % (what, value))
-    try:
-        as_int = int(value)
-    except (TypeError, ValueError):
-        raise TypeError("%s must be an integer, got %r" % (what, value)) from None
-    if as_int != value or as_int < 0 or as_int > UINT_MAX:
-        raise ValueError("%s must be an integer in [0, %d], got %r" % (what, UINT_MAX, value))
-    return as_int
-
-
-def _as_index(value, what):
-    # Voxel indices: any integer; negative ones are simply outside the grid
-    # (in C they would wrap to huge unsigned values).
+def _as_integer(value, what):
+    """`value` as an int when it is one exactly (no bool, no fraction)."""
     if isinstance(value, (bool, np.bool_)):
         raise TypeError("%s must be an integer, got %r" % (what, value))
     try:
@@ -55,6 +40,24 @@ def _as_index(value, what):
     if as_int != value:
         raise ValueError("%s must be an integer, got %r" % (what, value))
     return as_int
+
+
+def _as_uint(value, what):
+    # The reference takes unsigned ints; a negative or fractional value is a
+    # caller's mistake, not something to round.
+    try:
+        as_int = _as_integer(value, what)
+    except ValueError:
+        as_int = None
+    if as_int is None or as_int < 0 or as_int > UINT_MAX:
+        raise ValueError("%s must be an integer in [0, %d], got %r" % (what, UINT_MAX, value))
+    return as_int
+
+
+def _as_index(value, what):
+    # Voxel indices: any integer; negative ones are simply outside the grid
+    # (in C they would wrap to huge unsigned values).
+    return _as_integer(value, what)
 
 
 def _as_cost(value, what):
