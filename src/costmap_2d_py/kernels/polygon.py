@@ -61,12 +61,27 @@ def convex_fill_cells(size_x, polygon_cells):
     if polygon_cells.shape[0] < 3:
         return np.zeros((0, 2), dtype=np.int64)
     outline = polygon_outline_cells(size_x, polygon_cells)
-    order = np.argsort(outline[:, 0], kind="mergesort")
     count = outline.shape[0]
+    # the outline sorted by x, ties kept in outline order (a stable sort):
+    # a counting sort over the outline's few columns
+    low_x = outline[0, 0]
+    high_x = outline[0, 0]
+    for k in range(1, count):
+        if outline[k, 0] < low_x:
+            low_x = outline[k, 0]
+        elif outline[k, 0] > high_x:
+            high_x = outline[k, 0]
+    starts = np.zeros(high_x - low_x + 2, dtype=np.int64)
+    for k in range(count):
+        starts[outline[k, 0] - low_x + 1] += 1
+    for c in range(1, starts.shape[0]):
+        starts[c] += starts[c - 1]
     ordered = np.empty((count, 2), dtype=np.int64)
     for k in range(count):
-        ordered[k, 0] = outline[order[k], 0]
-        ordered[k, 1] = outline[order[k], 1]
+        slot = starts[outline[k, 0] - low_x]
+        starts[outline[k, 0] - low_x] = slot + 1
+        ordered[slot, 0] = outline[k, 0]
+        ordered[slot, 1] = outline[k, 1]
 
     min_x = ordered[0, 0]
     max_x = ordered[count - 1, 0]
