@@ -501,10 +501,12 @@ class Costmap2DROS:
         host = self.host
         current_time = host.now()
         try:
-            # the current time when possible (never a pose from the future), else the latest
-            if host.can_transform(self.global_frame, self.robot_base_frame, current_time):
+            # the current time when possible (never a pose from the future), else the latest;
+            # a lookup at the current time fails exactly when canTransform would say no,
+            # so the reference's canTransform + lookupTransform is one lookup here
+            try:
                 transform = host.lookup_transform(self.global_frame, self.robot_base_frame, current_time)
-            else:
+            except host_mod.TransformException:
                 transform = host.lookup_transform(self.global_frame, self.robot_base_frame, 0.0)
         except host_mod.ConnectivityException as exc:
             host.error_throttle(1.0, "Connectivity Error looking up robot pose: %s\n" % exc, key="pose_connectivity")

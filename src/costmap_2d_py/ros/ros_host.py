@@ -40,6 +40,7 @@ Two choices worth knowing:
   receives AnyMsg objects too (other processes are not affected).
 """
 
+import logging
 import struct
 import threading
 
@@ -65,6 +66,8 @@ NUMPY_TYPES = frozenset((
     "sensor_msgs/PointCloud2",
 ))
 
+# the logger rospy.logdebug & co. write to
+_ROSOUT_LOGGER = logging.getLogger("rosout")
 _LOG_FUNCTIONS = {
     "debug": rospy.logdebug,
     "info": rospy.loginfo,
@@ -542,6 +545,8 @@ class RosHost(Host):
 
     # -- logging -----------------------------------------------------------------
     def log(self, level, text):
+        if level == "debug" and not _ROSOUT_LOGGER.isEnabledFor(logging.DEBUG):
+            return  # what rospy.logdebug's logger would decide, without its call chain (every cycle logs one)
         _LOG_FUNCTIONS.get(level, rospy.loginfo)(text)
 
     def _throttle(self):
