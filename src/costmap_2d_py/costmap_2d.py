@@ -302,13 +302,12 @@ class Costmap2D:
         """
         wx = np.asarray(wx, dtype=np.float64)
         wy = np.asarray(wy, dtype=np.float64)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            fx = (wx - self.origin_x) / self.resolution
-            fy = (wy - self.origin_y) / self.resolution
-            valid = (wx >= self.origin_x) & (wy >= self.origin_y) & (fx < self.size_x) & (fy < self.size_y)
-        mx = np.where(valid, fx, 0.0).astype(np.int32)
-        my = np.where(valid, fy, 0.0).astype(np.int32)
-        return mx, my, valid
+        if wx.shape != wy.shape:
+            wx, wy = np.broadcast_arrays(wx, wy)
+        mx, my, valid = _polygon_kernels.world_to_map_cells(
+            np.ravel(wx), np.ravel(wy), float(self.origin_x), float(self.origin_y), float(self.resolution),
+            int(self.size_x), int(self.size_y))
+        return mx.reshape(wx.shape), my.reshape(wx.shape), valid.reshape(wx.shape)
 
     def world_to_map_no_bounds_array(self, wx, wy):
         """world_to_map_no_bounds for arrays: (mx, my) int64 arrays (INT_MIN where the C++ cast overflows)."""

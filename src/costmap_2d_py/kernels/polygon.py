@@ -123,3 +123,23 @@ def convex_fill_cells(size_x, polygon_cells):
             cells[k, 1] = y
             k += 1
     return cells
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def world_to_map_cells(wx, wy, origin_x, origin_y, resolution, size_x, size_y):
+    """Costmap2D.worldToMap for flat float64 arrays of points: (mx, my) int32
+    (0 where not valid) and valid bool. Valid when wx >= origin_x, wy >=
+    origin_y and (w - origin) / resolution < size on each axis; the cell is
+    that quotient truncated."""
+    n = wx.shape[0]
+    mx = np.zeros(n, dtype=np.int32)
+    my = np.zeros(n, dtype=np.int32)
+    valid = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        fx = (wx[i] - origin_x) / resolution
+        fy = (wy[i] - origin_y) / resolution
+        if wx[i] >= origin_x and wy[i] >= origin_y and fx < size_x and fy < size_y:
+            valid[i] = True
+            mx[i] = np.int32(fx)
+            my[i] = np.int32(fy)
+    return mx, my, valid
