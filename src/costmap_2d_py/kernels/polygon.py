@@ -61,12 +61,27 @@ def convex_fill_cells(size_x, polygon_cells):
     if polygon_cells.shape[0] < 3:
         return np.zeros((0, 2), dtype=np.int64)
     outline = polygon_outline_cells(size_x, polygon_cells)
-    order = np.argsort(outline[:, 0], kind="mergesort")
     count = outline.shape[0]
+    # the outline sorted by x, ties kept in outline order (a stable sort):
+    # a counting sort over the outline's few columns
+    low_x = outline[0, 0]
+    high_x = outline[0, 0]
+    for k in range(1, count):
+        if outline[k, 0] < low_x:
+            low_x = outline[k, 0]
+        elif outline[k, 0] > high_x:
+            high_x = outline[k, 0]
+    starts = np.zeros(high_x - low_x + 2, dtype=np.int64)
+    for k in range(count):
+        starts[outline[k, 0] - low_x + 1] += 1
+    for c in range(1, starts.shape[0]):
+        starts[c] += starts[c - 1]
     ordered = np.empty((count, 2), dtype=np.int64)
     for k in range(count):
-        ordered[k, 0] = outline[order[k], 0]
-        ordered[k, 1] = outline[order[k], 1]
+        slot = starts[outline[k, 0] - low_x]
+        starts[outline[k, 0] - low_x] = slot + 1
+        ordered[slot, 0] = outline[k, 0]
+        ordered[slot, 1] = outline[k, 1]
 
     min_x = ordered[0, 0]
     max_x = ordered[count - 1, 0]
@@ -108,3 +123,23 @@ def convex_fill_cells(size_x, polygon_cells):
             cells[k, 1] = y
             k += 1
     return cells
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def world_to_map_cells(wx, wy, origin_x, origin_y, resolution, size_x, size_y):
+    """Costmap2D.worldToMap for flat float64 arrays of points: (mx, my) int32
+    (0 where not valid) and valid bool. Valid when wx >= origin_x, wy >=
+    origin_y and (w - origin) / resolution < size on each axis; the cell is
+    that quotient truncated."""
+    n = wx.shape[0]
+    mx = np.zeros(n, dtype=np.int32)
+    my = np.zeros(n, dtype=np.int32)
+    valid = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        fx = (wx[i] - origin_x) / resolution
+        fy = (wy[i] - origin_y) / resolution
+        if wx[i] >= origin_x and wy[i] >= origin_y and fx < size_x and fy < size_y:
+            valid[i] = True
+            mx[i] = np.int32(fx)
+            my[i] = np.int32(fy)
+    return mx, my, valid
