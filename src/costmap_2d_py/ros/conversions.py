@@ -23,6 +23,7 @@ from rospy.numpy_msg import numpy_msg
 from sensor_msgs.msg import PointCloud
 from std_msgs.msg import Header
 
+from .. import footprint as footprint_mod
 from .. import maps
 from ..host import Transform, quaternion_to_yaw
 from ..sensor_data import stamp_to_sec
@@ -191,13 +192,12 @@ def points_to_point32_list(points):
 def point32_list_to_array(points):
     """[Point32-like] (or a Polygon's .points) -> (N, 2) float64 x, y (z dropped,
     as costmap_2d's toPointVector keeps it only in 3D points the 2D code ignores)."""
-    return np.array([(p.x, p.y) for p in points], dtype=np.float64).reshape(-1, 2)
+    return footprint_mod.to_point_vector(points)
 
 
 def polygon_to_array(polygon):
     """geometry_msgs/Polygon (or PolygonStamped) -> (N, 2) float64 footprint."""
-    polygon = getattr(polygon, "polygon", polygon)
-    return point32_list_to_array(polygon.points)
+    return footprint_mod.to_point_vector(getattr(polygon, "polygon", polygon))
 
 
 def polygon_stamped(points, frame_id="", stamp=0.0):

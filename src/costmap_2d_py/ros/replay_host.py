@@ -22,8 +22,7 @@ def _to_time(stamp):
     """Float seconds, or anything with secs and nsecs (genpy Time, host.Stamp) -> genpy Time."""
     if hasattr(stamp, "secs") and hasattr(stamp, "nsecs"):
         return genpy.Time(stamp.secs, stamp.nsecs)
-    ns = int(round(float(stamp) * NS_PER_S))
-    return genpy.Time(ns // NS_PER_S, ns % NS_PER_S)
+    return time_from_ns(int(round(float(stamp) * NS_PER_S)))
 
 
 class Tf2Transforms:
