@@ -413,13 +413,12 @@ class Costmap2D:
             return True
         if pts.ndim != 2 or pts.shape[1] < 2:
             raise ValueError("a polygon must be an (N, 2) array of x, y; got shape %s" % (pts.shape,))
-        mx, my, valid = self.world_to_map_array(pts[:, 0], pts[:, 1])
-        if not np.all(valid):
-            return False
-        cells = self.convex_fill_cells(np.stack([mx, my], axis=1))
+        if self.size_x <= 0:
+            return False  # no cell can hold a vertex
         with self._access:
-            self.get_char_map()[cells[:, 1] * self.size_x + cells[:, 0]] = cost_value
-        return True
+            return bool(_polygon_kernels.fill_convex_polygon(
+                self.get_char_map(), int(self.size_x), int(self.size_y), float(self.origin_x),
+                float(self.origin_y), float(self.resolution), pts, np.uint8(cost_value)))
 
     # ------------------------------------------------------------------
     # Files

@@ -16,6 +16,7 @@ import sys
 import numpy as np
 
 from costmap_2d_py.array_parser import parse_vvf
+from costmap_2d_py.kernels import polygon as _polygon_kernels
 
 _DBL_MAX = sys.float_info.max
 _CIRCLE_POINTS = 16
@@ -132,15 +133,24 @@ def to_point_vector(polygon):
     return as_footprint(points)
 
 
+def _footprint_points(footprint):
+    # a (N, 2) float64 array (what the costmap keeps) is used as it is; anything else is converted
+    if isinstance(footprint, np.ndarray) and footprint.dtype == np.float64 and footprint.ndim == 2 \
+            and footprint.shape[1] == 2:
+        return footprint
+    return as_footprint(footprint)
+
+
+def place_footprint(x, y, theta, footprint):
+    """Place the footprint at pose (x, y, theta): (a new (N, 2) float64, its
+    bounds (min_x, min_y, max_x, max_y)), in one kernel pass."""
+    points = _footprint_points(footprint)
+    return _polygon_kernels.place_polygon(float(x), float(y), math.cos(theta), math.sin(theta), points)
+
+
 def transform_footprint(x, y, theta, footprint):
     """Place the footprint at pose (x, y, theta): returns a new (N, 2) float64."""
-    pts = as_footprint(footprint)
-    cos_th = math.cos(theta)
-    sin_th = math.sin(theta)
-    out = np.empty_like(pts)
-    out[:, 0] = x + (pts[:, 0] * cos_th - pts[:, 1] * sin_th)
-    out[:, 1] = y + (pts[:, 0] * sin_th + pts[:, 1] * cos_th)
-    return out
+    return place_footprint(x, y, theta, footprint)[0]
 
 
 def transform_footprint_polygon(x, y, theta, footprint):
@@ -149,7 +159,14 @@ def transform_footprint_polygon(x, y, theta, footprint):
     Like the reference, the polygon is not closed (the first point is not
     repeated at the end).
     """
-    return transform_footprint(x, y, theta, footprint).astype(np.float32)
+    return transform_footprint_xyz32(x, y, theta, footprint)[:, :2]
+
+
+def transform_footprint_xyz32(x, y, theta, footprint):
+    """The footprint at pose (x, y, theta) as geometry_msgs/Point32 stores it:
+    (N, 3) float32, z = 0 (its bytes are the polygon's on the wire)."""
+    points = _footprint_points(footprint)
+    return _polygon_kernels.place_polygon_xyz32(float(x), float(y), math.cos(theta), math.sin(theta), points)
 
 
 def pad_footprint(footprint, padding):

@@ -224,20 +224,47 @@ class Transform:
     `get_quaternion()`, which derives one from the matrix when it is None.
     """
 
-    __slots__ = ("rotation", "translation", "stamp", "target_frame", "source_frame", "quaternion")
+    __slots__ = ("_rotation", "translation", "stamp", "target_frame", "source_frame", "quaternion")
 
     def __init__(self, rotation, translation, stamp=0.0, target_frame="", source_frame="", quaternion=None):
-        self.rotation = np.asarray(rotation, dtype=np.float64).reshape(3, 3)
+        if rotation is None and quaternion is None:
+            raise ValueError("a Transform needs a rotation matrix or a quaternion")
+        # from a quaternion alone the matrix is built on first use: the robot
+        # pose of every cycle needs only the quaternion's yaw
+        self._rotation = None if rotation is None else np.asarray(rotation, dtype=np.float64).reshape(3, 3)
         self.translation = np.asarray(translation, dtype=np.float64).reshape(3)
         self.stamp = float(stamp)
         self.target_frame = target_frame
         self.source_frame = source_frame
-        self.quaternion = None if quaternion is None else tuple(float(v) for v in quaternion)
+        self.quaternion = None if quaternion is None else tuple(map(float, quaternion))
+
+    @property
+    def rotation(self):
+        """(3, 3) float64, as tf2's Matrix3x3(Quaternion) when built from a quaternion."""
+        rotation = self._rotation
+        if rotation is None:
+            rotation = self._rotation = quaternion_to_matrix(self.quaternion)
+        return rotation
+
+    @rotation.setter
+    def rotation(self, value):
+        self._rotation = np.asarray(value, dtype=np.float64).reshape(3, 3)
 
     @classmethod
     def from_quaternion(cls, translation, quaternion_xyzw, stamp=0.0, target_frame="", source_frame=""):
-        return cls(quaternion_to_matrix(quaternion_xyzw), translation, stamp, target_frame, source_frame,
-                   quaternion=quaternion_xyzw)
+        return cls(None, translation, stamp, target_frame, source_frame, quaternion=quaternion_xyzw)
+
+    def yaw_as_tf2_pose(self):
+        """The yaw of the pose this transform gives the identity pose (tf2's
+        doTransform of a PoseStamped): the yaw of the quaternion that
+        Matrix3x3::getRotation rebuilds from the rotation matrix. In plain
+        floats from the quaternion when there is one (the same arithmetic,
+        without numpy)."""
+        if self._rotation is None:
+            rows = quaternion_to_matrix_rows(self.quaternion)
+        else:
+            rows = self._rotation
+        return quaternion_to_yaw(*matrix_to_quaternion(rows))
 
     def get_quaternion(self):
         """(x, y, z, w): the quaternion given, else one derived from `rotation`."""
@@ -258,22 +285,25 @@ class Transform:
         return math.atan2(self.rotation[1, 0], self.rotation[0, 0])
 
 
-def quaternion_to_matrix(q):
-    """(x, y, z, w) -> 3x3 rotation matrix, as tf2's Matrix3x3(Quaternion)."""
-    x, y, z, w = (float(v) for v in q)
+def quaternion_to_matrix_rows(q):
+    """(x, y, z, w) -> the rows of tf2's Matrix3x3(Quaternion), as three tuples of floats."""
+    x, y, z, w = map(float, q)
     d = x * x + y * y + z * z + w * w
     s = 2.0 / d if d != 0.0 else 0.0
     xs, ys, zs = x * s, y * s, z * s
     wx, wy, wz = w * xs, w * ys, w * zs
     xx, xy, xz = x * xs, x * ys, x * zs
     yy, yz, zz = y * ys, y * zs, z * zs
-    return np.array(
-        [
-            [1.0 - (yy + zz), xy - wz, xz + wy],
-            [xy + wz, 1.0 - (xx + zz), yz - wx],
-            [xz - wy, yz + wx, 1.0 - (xx + yy)],
-        ]
+    return (
+        (1.0 - (yy + zz), xy - wz, xz + wy),
+        (xy + wz, 1.0 - (xx + zz), yz - wx),
+        (xz - wy, yz + wx, 1.0 - (xx + yy)),
     )
+
+
+def quaternion_to_matrix(q):
+    """(x, y, z, w) -> 3x3 rotation matrix, as tf2's Matrix3x3(Quaternion)."""
+    return np.array(quaternion_to_matrix_rows(q))
 
 
 def quaternion_to_yaw(x, y, z, w):
@@ -290,30 +320,32 @@ def quaternion_to_yaw(x, y, z, w):
 def matrix_to_quaternion(m):
     """3x3 rotation matrix -> (x, y, z, w), as tf2's Matrix3x3::getRotation
     (largest-diagonal branch selection, so it is exact for the identity)."""
-    m = np.asarray(m, dtype=np.float64).reshape(3, 3)
-    trace = m[0, 0] + m[1, 1] + m[2, 2]
+    if not (isinstance(m, tuple) and len(m) == 3):
+        # rows of Python floats: the same doubles as numpy's, without a numpy scalar per element
+        m = np.asarray(m, dtype=np.float64).reshape(3, 3).tolist()
+    trace = m[0][0] + m[1][1] + m[2][2]
     q = [0.0, 0.0, 0.0, 0.0]
     if trace > 0.0:
         s = math.sqrt(trace + 1.0)
         q[3] = s * 0.5
         s = 0.5 / s
-        q[0] = (m[2, 1] - m[1, 2]) * s
-        q[1] = (m[0, 2] - m[2, 0]) * s
-        q[2] = (m[1, 0] - m[0, 1]) * s
+        q[0] = (m[2][1] - m[1][2]) * s
+        q[1] = (m[0][2] - m[2][0]) * s
+        q[2] = (m[1][0] - m[0][1]) * s
     else:
-        if m[0, 0] < m[1, 1]:
-            i = 2 if m[1, 1] < m[2, 2] else 1
+        if m[0][0] < m[1][1]:
+            i = 2 if m[1][1] < m[2][2] else 1
         else:
-            i = 2 if m[0, 0] < m[2, 2] else 0
+            i = 2 if m[0][0] < m[2][2] else 0
         j = (i + 1) % 3
         k = (i + 2) % 3
-        s = math.sqrt(m[i, i] - m[j, j] - m[k, k] + 1.0)
+        s = math.sqrt(m[i][i] - m[j][j] - m[k][k] + 1.0)
         q[i] = s * 0.5
         s = 0.5 / s
-        q[3] = (m[k, j] - m[j, k]) * s
-        q[j] = (m[j, i] + m[i, j]) * s
-        q[k] = (m[k, i] + m[i, k]) * s
-    return tuple(float(v) for v in q)
+        q[3] = (m[k][j] - m[j][k]) * s
+        q[j] = (m[j][i] + m[i][j]) * s
+        q[k] = (m[k][i] + m[i][k]) * s
+    return tuple(map(float, q))
 
 
 def yaw_to_quaternion(yaw):

@@ -10,7 +10,7 @@ import numpy as np
 
 from . import cost_values
 from .costmap_2d import Costmap2D
-from .footprint import transform_footprint
+from .footprint import place_footprint
 from .kernels import combine
 
 _NO_INFORMATION = cost_values.NO_INFORMATION
@@ -154,12 +154,11 @@ class CostmapLayer(Layer, Costmap2D):
         """Place the footprint at the robot's pose (kept in
         self.transformed_footprint, (N, 2) metres) and grow the bounds to
         hold it; returns the new bounds."""
-        self.transformed_footprint = transform_footprint(robot_x, robot_y, robot_yaw, self.get_footprint())
+        self.transformed_footprint, low_x, low_y, high_x, high_y = place_footprint(
+            robot_x, robot_y, robot_yaw, self.get_footprint())
         if self.transformed_footprint.shape[0]:
-            xs = self.transformed_footprint[:, 0]
-            ys = self.transformed_footprint[:, 1]
-            min_x, min_y, max_x, max_y = self.touch(float(xs.min()), float(ys.min()), min_x, min_y, max_x, max_y)
-            min_x, min_y, max_x, max_y = self.touch(float(xs.max()), float(ys.max()), min_x, min_y, max_x, max_y)
+            min_x, min_y, max_x, max_y = self.touch(low_x, low_y, min_x, min_y, max_x, max_y)
+            min_x, min_y, max_x, max_y = self.touch(high_x, high_y, min_x, min_y, max_x, max_y)
         return min_x, min_y, max_x, max_y
 
     # -- combination rules ---------------------------------------------------

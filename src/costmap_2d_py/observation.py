@@ -72,21 +72,22 @@ def transform_cloud(points, transform):
     the float32 quaternion with Eigen's toRotationMatrix formula, and each
     coordinate ((m0 * x + m1 * y) + m2 * z) + t, every step rounded to
     float32. Returns a new (N, 3) float32 array."""
-    x, y, z, w = (np.float32(v) for v in transform.get_quaternion())
-    t = np.asarray(transform.translation, dtype=np.float64).astype(np.float32)
-    two = np.float32(2.0)
-    one = np.float32(1.0)
-    tx, ty, tz = two * x, two * y, two * z
-    twx, twy, twz = tx * w, ty * w, tz * w
-    txx, txy, txz = tx * x, ty * x, tz * x
-    tyy, tyz, tzz = ty * y, tz * y, tz * z
-    m = np.array([
-        (one - (tyy + tzz), txy - twz, txz + twy),
-        (txy + twz, one - (txx + tzz), tyz - twx),
-        (txz - twy, tyz + twx, one - (txx + tyy)),
-    ], dtype=np.float32)
+    return _transform(points, transform, False, 0.0, 0.0)
+
+
+def transform_and_filter_cloud(points, transform, min_z, max_z):
+    """transform_cloud, keeping the points whose global z (as a double) is
+    within [min_z, max_z] (the observation buffer's height filter; NaN is
+    not), in one kernel pass. Returns a new (M, 3) float32 array."""
+    return _transform(points, transform, True, min_z, max_z)
+
+
+def _transform(points, transform, filter_z, min_z, max_z):
+    qx, qy, qz, qw = transform.get_quaternion()
+    tx, ty, tz = transform.translation.tolist()
     pts = np.ascontiguousarray(points, dtype=np.float32).reshape(-1, 3)
-    return _obstacle_kernels.transform_points_f32(pts, m, t)
+    return _obstacle_kernels.transform_points_quaternion_f32(pts, float(qx), float(qy), float(qz), float(qw),
+                                                             tx, ty, tz, filter_z, float(min_z), float(max_z))
 
 
 def transform_point(point, transform):
@@ -193,10 +194,9 @@ class ObservationBuffer:
             self.host.error("TF Exception that should never happen for sensor frame: %s, cloud frame: %s, %s"
                             % (self.sensor_frame, frame_id, ex))
             return False
-        global_cloud = transform_cloud(points, cloud_tf)
-        z = global_cloud[:, 2].astype(np.float64)
-        keep = (z <= self.max_obstacle_height) & (z >= self.min_obstacle_height)
-        observation = Observation(origin, global_cloud[keep], self.obstacle_range, self.raytrace_range,
+        global_cloud = transform_and_filter_cloud(points, cloud_tf, self.min_obstacle_height,
+                                                  self.max_obstacle_height)
+        observation = Observation(origin, global_cloud, self.obstacle_range, self.raytrace_range,
                                   frame_id=self.global_frame, stamp_nsec=stamp_nsec,
                                   obstacle_min_range=self.obstacle_min_range,
                                   raytrace_min_range=self.raytrace_min_range)

@@ -579,3 +579,22 @@ def test_save_map_empty_and_unwritable(tmp_path):
     assert Costmap2D().save_map(str(path))
     assert path.read_bytes() == b"P2\n0\n0\n255\n"
     assert not Costmap2D(2, 2, 1.0).save_map(os.path.join(str(tmp_path), "no_such_dir", "map.pgm"))
+
+
+def test_set_convex_polygon_cost_is_the_fill_of_the_vertices_cells_and_writes_nothing_off_the_grid():
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        costmap = Costmap2D(37, 29, 0.05, -0.4, 0.3, default_value=0)
+        n = int(rng.integers(1, 8))
+        world = np.column_stack([rng.uniform(-0.4, 1.45, n), rng.uniform(0.3, 1.75, n)])
+        mx, my, valid = costmap.world_to_map_array(world[:, 0], world[:, 1])
+        expected = np.zeros_like(costmap.costmap)
+        if valid.all():
+            for cx, cy in costmap.convex_fill_cells(np.column_stack([mx, my])).tolist():
+                expected[cy, cx] = 77
+        assert costmap.set_convex_polygon_cost(world, 77) == bool(valid.all())
+        assert np.array_equal(costmap.costmap, expected)
+    # a vertex just off the grid: nothing is written
+    costmap = Costmap2D(10, 10, 1.0, 0.0, 0.0, default_value=0)
+    assert not costmap.set_convex_polygon_cost([(1.0, 1.0), (5.0, 1.0), (5.0, 10.0)], 254)
+    assert not costmap.costmap.any()

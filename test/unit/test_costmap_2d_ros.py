@@ -34,7 +34,7 @@ from costmap_2d_py.layers.obstacle_layer import ObstacleLayer
 from costmap_2d_py.layers.static_layer import StaticLayer
 from costmap_2d_py.observation import Observation
 from costmap_2d_py.ros import reconfigure
-from costmap_2d_py.host import quaternion_to_yaw
+from costmap_2d_py.host import matrix_to_quaternion, quaternion_to_yaw
 from costmap_2d_py.ros.costmap_2d_ros import Costmap2DROS, duration_ns, pose_from_transform
 from costmap_2d_py.ros.plugin_loader import ClassLoader, PluginError
 
@@ -963,3 +963,19 @@ def test_pause_or_stop_during_a_cycle_takes_effect_after_it(monkeypatch, call):
     assert "deactivate" not in calls_in_the_cycle
     assert cm.initialized is False, "the cycle in flight marked the %sd costmap initialized" % call
     assert cm.update_map() is False
+
+
+def test_pose_yaw_from_the_quaternion_is_bit_identical_to_the_matrix_round_trip():
+    # the float path (no numpy) must give exactly what the (3, 3) matrix gives
+    rng = np.random.default_rng(7)
+    quaternions = list(rng.normal(size=(300, 4))) + [(0.0, 0.0, 0.0, 1.0), (0.0, 0.0, 1.0, 0.0),
+                                                      (1e-9, 0.0, math.sin(0.5), math.cos(0.5))]
+    for q in quaternions:
+        lazy = Transform.from_quaternion((1.0, 2.0, 0.0), tuple(q))
+        eager = Transform(quaternion_to_matrix(q), (1.0, 2.0, 0.0))
+        expected = quaternion_to_yaw(*matrix_to_quaternion(quaternion_to_matrix(q)))
+        assert lazy.yaw_as_tf2_pose() == expected
+        assert eager.yaw_as_tf2_pose() == expected
+        assert pose_from_transform(lazy) == (1.0, 2.0, expected)
+        # the matrix, built on first use, is tf2's Matrix3x3(Quaternion)
+        assert np.array_equal(lazy.rotation, quaternion_to_matrix(q))

@@ -295,3 +295,24 @@ def test_point_and_polygon_conversions():
     assert fp.to_polygon([[0.1, 1.0], [2.0, 3.0]]) == [(f32(0.1), 1.0, 0.0), (2.0, 3.0, 0.0)]
     assert fp.to_point_vector(Polygon()).tolist() == [[f32(0.1), 1.0], [2.0, 3.0]]
     assert fp.to_point_vector([(1.0, 2.0, 5.0)]).tolist() == [[1.0, 2.0]]
+
+
+def test_place_footprint_is_bit_identical_to_the_reference_formula_and_bounds_it():
+    rng = np.random.default_rng(3)
+    for n in (1, 3, 4, 16, 40):
+        points = rng.uniform(-1.0, 1.0, size=(n, 2))
+        x, y, theta = rng.uniform(-50.0, 50.0), rng.uniform(-50.0, 50.0), rng.uniform(-4.0, 4.0)
+        c, s = math.cos(theta), math.sin(theta)
+        expected = np.column_stack([x + (points[:, 0] * c - points[:, 1] * s),
+                                    y + (points[:, 0] * s + points[:, 1] * c)])
+        placed, low_x, low_y, high_x, high_y = fp.place_footprint(x, y, theta, points)
+        assert placed.dtype == np.float64 and np.array_equal(placed, expected)
+        assert (low_x, low_y, high_x, high_y) == (expected[:, 0].min(), expected[:, 1].min(),
+                                                  expected[:, 0].max(), expected[:, 1].max())
+        assert np.array_equal(fp.transform_footprint(x, y, theta, points.tolist()), expected)
+        xyz32 = fp.transform_footprint_xyz32(x, y, theta, points)
+        assert xyz32.dtype == np.float32 and xyz32.shape == (n, 3)
+        assert np.array_equal(xyz32[:, :2], expected.astype(np.float32)) and not xyz32[:, 2].any()
+        assert np.array_equal(fp.transform_footprint_polygon(x, y, theta, points), expected.astype(np.float32))
+    empty, *bounds = fp.place_footprint(1.0, 2.0, 0.3, np.zeros((0, 2)))
+    assert empty.shape == (0, 2) and bounds == [math.inf, math.inf, -math.inf, -math.inf]

@@ -177,6 +177,60 @@ def transform_points_f32(points, matrix, translation):
     return out
 
 
+@numba.njit(cache=True, nogil=True)
+def quaternion_matrix_f32(qx, qy, qz, qw):
+    """Eigen's Quaternion<float>::toRotationMatrix of the quaternion cast to
+    float32: (3, 3) float32, every product and sum rounded to float32."""
+    x = np.float32(qx)
+    y = np.float32(qy)
+    z = np.float32(qz)
+    w = np.float32(qw)
+    two = np.float32(2.0)
+    one = np.float32(1.0)
+    tx, ty, tz = two * x, two * y, two * z
+    twx, twy, twz = tx * w, ty * w, tz * w
+    txx, txy, txz = tx * x, ty * x, tz * x
+    tyy, tyz, tzz = ty * y, tz * y, tz * z
+    m = np.empty((3, 3), dtype=np.float32)
+    m[0, 0] = one - (tyy + tzz)
+    m[0, 1] = txy - twz
+    m[0, 2] = txz + twy
+    m[1, 0] = txy + twz
+    m[1, 1] = one - (txx + tzz)
+    m[1, 2] = tyz - twx
+    m[2, 0] = txz - twy
+    m[2, 1] = tyz + twx
+    m[2, 2] = one - (txx + tyy)
+    return m
+
+
+@numba.njit(cache=True, nogil=True)
+def transform_points_quaternion_f32(points, qx, qy, qz, qw, tx, ty, tz, filter_z, min_z, max_z):
+    """transform_points_f32 through quaternion_matrix_f32(q) and the float32
+    translation (tx, ty, tz); with filter_z, only the points whose
+    transformed z (as a double) is within [min_z, max_z] (NaN is not) are
+    kept: (M, 3) float32, in order."""
+    m = quaternion_matrix_f32(qx, qy, qz, qw)
+    t = np.empty(3, dtype=np.float32)
+    t[0] = np.float32(tx)
+    t[1] = np.float32(ty)
+    t[2] = np.float32(tz)
+    out = transform_points_f32(points, m, t)
+    if not filter_z:
+        return out
+    n = out.shape[0]
+    kept = 0
+    for i in range(n):
+        z = np.float64(out[i, 2])
+        if z <= max_z and z >= min_z:
+            if kept != i:
+                out[kept, 0] = out[i, 0]
+                out[kept, 1] = out[i, 1]
+                out[kept, 2] = out[i, 2]
+            kept += 1
+    return out[:kept].copy() if kept != n else out
+
+
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def project_scan(ranges, cos_a, sin_a, range_min, range_max, replace_inf, inf_replacement):
     """LaserProjection of float32 `ranges` in one pass: (N, 3) float32 points

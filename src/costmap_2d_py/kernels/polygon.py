@@ -143,3 +143,68 @@ def world_to_map_cells(wx, wy, origin_x, origin_y, resolution, size_x, size_y):
             mx[i] = np.int32(fx)
             my[i] = np.int32(fy)
     return mx, my, valid
+
+
+@numba.njit(cache=True, nogil=True)
+def place_polygon(x, y, cos_th, sin_th, points):
+    """Rotate the (N, 2+) float64 `points` by (cos_th, sin_th) and move them to
+    (x, y): (N, 2) float64, in the reference's order of operations
+    (x + (px cos - py sin), y + (px sin + py cos)), and the bounds of the
+    result (min_x, min_y, max_x, max_y; +/-inf when there are no points)."""
+    n = points.shape[0]
+    out = np.empty((n, 2), dtype=np.float64)
+    min_x = np.inf
+    min_y = np.inf
+    max_x = -np.inf
+    max_y = -np.inf
+    for i in range(n):
+        px = points[i, 0]
+        py = points[i, 1]
+        wx = x + (px * cos_th - py * sin_th)
+        wy = y + (px * sin_th + py * cos_th)
+        out[i, 0] = wx
+        out[i, 1] = wy
+        min_x = min(min_x, wx)
+        min_y = min(min_y, wy)
+        max_x = max(max_x, wx)
+        max_y = max(max_y, wy)
+    return out, min_x, min_y, max_x, max_y
+
+
+@numba.njit(cache=True, nogil=True)
+def place_polygon_xyz32(x, y, cos_th, sin_th, points):
+    """As place_polygon, stored as geometry_msgs/Point32 does: (N, 3) float32, z = 0."""
+    n = points.shape[0]
+    out = np.zeros((n, 3), dtype=np.float32)
+    for i in range(n):
+        px = points[i, 0]
+        py = points[i, 1]
+        out[i, 0] = x + (px * cos_th - py * sin_th)
+        out[i, 1] = y + (px * sin_th + py * cos_th)
+    return out
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def fill_convex_polygon(char_map, size_x, size_y, origin_x, origin_y, resolution, points, cost):
+    """Costmap2D::setConvexPolygonCost in one pass: every vertex of the
+    (N, 2+) float64 world `points` to its cell (world_to_map_cells), the
+    convex fill of those cells (convex_fill_cells) set to `cost` in the flat
+    uint8 `char_map`. Returns False, writing nothing, when a vertex is off
+    the grid. size_x must be > 0."""
+    n = points.shape[0]
+    mx, my, valid = world_to_map_cells(np.ascontiguousarray(points[:, 0]), np.ascontiguousarray(points[:, 1]),
+                                       origin_x, origin_y, resolution, size_x, size_y)
+    for i in range(n):
+        if not valid[i]:
+            return False
+    if n < 3:
+        return True
+    cells = np.empty((n, 2), dtype=np.int64)
+    for i in range(n):
+        cells[i, 0] = mx[i]
+        cells[i, 1] = my[i]
+    filled = convex_fill_cells(size_x, cells)
+    width = np.int64(size_x)
+    for k in range(filled.shape[0]):
+        char_map[filled[k, 1] * width + filled[k, 0]] = cost
+    return True

@@ -219,7 +219,10 @@ def polygon_stamped_bytes(seq, points, frame_id="", stamp=0.0):
     the same bytes as genpy's, packed at once (no Point32 object per vertex)."""
     time = to_time(stamp)
     frame = frame_id.encode("utf-8")
-    vertices = np.ascontiguousarray(_points_array(points) if len(points) else np.zeros((0, 3)), dtype="<f4")
+    if isinstance(points, np.ndarray) and points.dtype == np.float32 and points.ndim == 2 and points.shape[1] == 3:
+        vertices = np.ascontiguousarray(points, dtype="<f4")  # already Point32's layout (the footprint's)
+    else:
+        vertices = np.ascontiguousarray(_points_array(points) if len(points) else np.zeros((0, 3)), dtype="<f4")
     return b"".join((_HEADER_FIXED.pack(seq, time.secs, time.nsecs), _U32.pack(len(frame)), frame,
                      _U32.pack(vertices.shape[0]), vertices.tobytes()))
 

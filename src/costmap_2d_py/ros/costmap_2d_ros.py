@@ -100,7 +100,7 @@ import numpy as np
 
 from .. import footprint as footprint_mod
 from .. import host as host_mod
-from ..host import Host, matrix_to_quaternion, parent_namespace, quaternion_to_yaw
+from ..host import Host, parent_namespace
 from ..layered_costmap import LayeredCostmap
 from ..params import param_bool, param_str
 from . import migration
@@ -145,8 +145,8 @@ def pose_from_transform(transform):
     global <- base transform: the identity pose pushed through tf2's
     doTransform, i.e. the translation, and the yaw of the quaternion that
     Matrix3x3::getRotation rebuilds from the rotation matrix."""
-    yaw = quaternion_to_yaw(*matrix_to_quaternion(transform.rotation))
-    return float(transform.translation[0]), float(transform.translation[1]), yaw
+    x, y, _ = transform.translation.tolist()
+    return x, y, transform.yaw_as_tf2_pose()
 
 
 
@@ -549,7 +549,7 @@ class Costmap2DROS:
             footprint = self.padded_footprint  # the one this cycle's layers used
         now = self.host.now()
         self.publisher.note_update(now)
-        points = footprint_mod.transform_footprint_polygon(x, y, yaw, footprint)
+        points = footprint_mod.transform_footprint_xyz32(x, y, yaw, footprint)
         self.footprint_pub.publish(_polygon_stamped(self.global_frame, now, points))
         with mutex:
             # a pause() or stop() that came meanwhile keeps it False
@@ -737,9 +737,11 @@ def _footprint_problem(points):
     return None
 
 
-def _polygon_stamped(frame_id, stamp, points32):
+def _polygon_stamped(frame_id, stamp, xyz32):
     """A light geometry_msgs/PolygonStamped: header.stamp in float seconds,
-    polygon.points with x, y, z (the float32 values, as Python floats)."""
-    points = [SimpleNamespace(x=float(px), y=float(py), z=0.0) for px, py in points32.tolist()]
+    polygon.points with x, y, z (the float32 values, as Python floats), and
+    polygon.xyz32, the (N, 3) float32 array they came from (a RosHost
+    publication sends its bytes as they are)."""
+    points = [SimpleNamespace(x=px, y=py, z=pz) for px, py, pz in xyz32.tolist()]
     return SimpleNamespace(header=SimpleNamespace(seq=0, stamp=stamp, frame_id=frame_id),
-                           polygon=SimpleNamespace(points=points))
+                           polygon=SimpleNamespace(points=points, xyz32=xyz32))

@@ -145,12 +145,20 @@ class CostmapDiagnostics:
                 task = SourceStatus(costmap_ros, layer, source, buffer, DiagnosticStatus)
                 self.tasks.append(task)
                 self.updater.add("%s/%s/%s" % (costmap_ros.get_name(), layer.get_short_name(), source), task.fill)
-        self._timer = rospy.Timer(rospy.Duration(TIMER_PERIOD_S), self._on_timer)
+        self._is_shutdown = rospy.is_shutdown
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="costmap_diagnostics", daemon=True)
+        self._thread.start()
 
-    def _on_timer(self, _event):
-        # nothing is built while nobody listens on /diagnostics
+    def _run(self):
+        while not self._stop.wait(TIMER_PERIOD_S) and not self._is_shutdown():
+            self.tick()
+
+    def tick(self):
+        """One timer period: the Updater's update() (which publishes when its
+        ROS-time period is due), unless nobody listens on /diagnostics."""
         if self.updater.publisher.get_num_connections() > 0:
             self.updater.update()
 
     def shutdown(self):
-        self._timer.shutdown()
+        self._stop.set()

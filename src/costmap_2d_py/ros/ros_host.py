@@ -55,7 +55,7 @@ from rospy.numpy_msg import numpy_msg
 from .. import host as host_mod
 from ..host import Host, join_name
 from ..sensor_data import WIRE_DECODERS, SensorDataError, stamp_to_sec
-from . import conversions
+from . import conversions, direct_publish
 
 _MISSING = host_mod._MISSING
 
@@ -331,6 +331,9 @@ class _RosPublication:
         listener = _PeerListener(self, on_subscribe) if on_subscribe is not None else None
         self._pub = rospy.Publisher(topic, self.msg_class, latch=latch, queue_size=queue_size,
                                     subscriber_listener=listener)
+        if queue_size is not None:
+            # sent from the publishing thread when the socket takes it (no hand-off per message)
+            direct_publish.install(self._pub.impl, queue_size)
 
     def to_message(self, msg):
         """A message of this publication's class from a genpy or light message."""
@@ -351,7 +354,9 @@ class _RosPublication:
             # the footprint, every cycle: its bytes packed at once; rospy
             # numbers the message impl.seq + 1 as it would a genpy one
             raw = rospy.AnyMsg()
-            points = [(p.x, p.y, getattr(p, "z", 0.0)) for p in msg.polygon.points]
+            points = getattr(msg.polygon, "xyz32", None)  # the costmap's footprint carries its Point32 array
+            if points is None:
+                points = [(p.x, p.y, getattr(p, "z", 0.0)) for p in msg.polygon.points]
             raw._buff = conversions.polygon_stamped_bytes(self._pub.impl.seq + 1, points, msg.header.frame_id,
                                                           msg.header.stamp)
             self._pub.publish(raw)
