@@ -134,15 +134,20 @@ def check_scan_duration(scan):
     n = _ranges_length(scan)
     if n == 0:
         return
-    time_increment = _scalar_float32(scan, "time_increment")
-    with np.errstate(over="ignore", invalid="ignore"):
-        span = float(np.float32(n - 1) * time_increment)
-    if not math.isfinite(span) or not (_INT32_MIN <= math.floor(span) <= _INT32_MAX):
-        raise SensorDataError("time_increment", float(time_increment),
-                              "gives a scan duration of %r s, out of ros::Duration's range" % span)
+    key = _plain_key(n, getattr(scan, "time_increment", None))
+    span = _SCAN_SPANS.get(key) if key is not None else None
+    if span is None:
+        time_increment = _scalar_float32(scan, "time_increment")
+        with np.errstate(over="ignore", invalid="ignore"):
+            span = float(np.float32(n - 1) * time_increment)
+        if not math.isfinite(span) or not (_INT32_MIN <= math.floor(span) <= _INT32_MAX):
+            raise SensorDataError("time_increment", float(time_increment),
+                                  "gives a scan duration of %r s, out of ros::Duration's range" % span)
+        if key is not None:
+            _remember(_SCAN_SPANS, key, span)
     end = stamp_to_sec(scan.header.stamp) + span
     if not (0.0 <= end < _UINT32_LIMIT):
-        raise SensorDataError("time_increment", float(time_increment),
+        raise SensorDataError("time_increment", float(_scalar_float32(scan, "time_increment")),
                               "puts the last beam at t = %r s, out of ros::Time's range" % end)
 
 
@@ -156,6 +161,10 @@ def check_scan_geometry(scan):
     drivers and accepted; more is refused, and so is an angle_increment
     whose sign disagrees with angle_max - angle_min.
     """
+    key = _plain_key(_ranges_length(scan), getattr(scan, "angle_min", None), getattr(scan, "angle_max", None),
+                     getattr(scan, "angle_increment", None))
+    if key is not None and key in _SCAN_GEOMETRIES_ACCEPTED:
+        return
     angle_min = _scalar_float32(scan, "angle_min")
     angle_max = _scalar_float32(scan, "angle_max")
     angle_increment = _scalar_float32(scan, "angle_increment")
@@ -173,6 +182,56 @@ def check_scan_geometry(scan):
         raise SensorDataError("ranges", "%d readings" % count,
                               "angle_min %r .. angle_max %r every angle_increment %r implies %.0f"
                               % (float(angle_min), float(angle_max), float(angle_increment), implied))
+    if key is not None:
+        _remember(_SCAN_GEOMETRIES_ACCEPTED, key, True)
+
+
+# What a sensor's every scan repeats (its angles, beam count, time step) is
+# checked and converted once: the results for the last few geometries seen
+# are kept, keyed by the fields' values as decoded (Python floats and ints
+# only; anything else is checked every time).
+_SCAN_GEOMETRIES_ACCEPTED = {}
+_SCAN_SPANS = {}
+_SCAN_PROJECTIONS = {}
+_PROJECTION_FIELDS = ("angle_min", "angle_max", "angle_increment", "range_min", "range_max")
+_GEOMETRIES_KEPT = 32
+
+
+def _plain_key(*values):
+    """The values as a dict key when every one is a finite Python float or an
+    int (not a bool); else None."""
+    for value in values:
+        kind = type(value)
+        if kind is float:
+            if not math.isfinite(value):
+                return None
+        elif kind is not int:
+            return None
+    return values
+
+
+def _remember(cache, key, value):
+    if len(cache) >= _GEOMETRIES_KEPT:
+        cache.clear()
+    cache[key] = value
+
+
+def _projection_scalars(scan):
+    """(angle_min, angle_increment as doubles of their float32 values;
+    range_min, range_max and the +inf replacement as float32), the scan's
+    angles checked."""
+    angle_min = _scalar_float32(scan, "angle_min")
+    angle_max = _scalar_float32(scan, "angle_max")
+    angle_increment = _scalar_float32(scan, "angle_increment")
+    range_min = _scalar_float32(scan, "range_min")
+    range_max = _scalar_float32(scan, "range_max")
+    for name, value in (("angle_min", angle_min), ("angle_max", angle_max), ("angle_increment", angle_increment)):
+        if not math.isfinite(value):
+            raise SensorDataError(name, float(value), "is not finite")
+    if angle_increment == 0:
+        raise SensorDataError("angle_increment", 0.0, "is zero")
+    return (float(angle_min), float(angle_increment), range_min, range_max,
+            np.float32(range_max - _INF_EPSILON))
 
 
 _BEAM_DIRECTIONS = {}
@@ -217,23 +276,20 @@ def laser_scan_to_points(scan, inf_is_valid=False, high_fidelity=True):
     Raises SensorDataError for a zero or non-finite angle_increment, a
     non-finite angle_min / angle_max, or unreadable ranges.
     """
-    angle_min = _scalar_float32(scan, "angle_min")
-    angle_max = _scalar_float32(scan, "angle_max")
-    angle_increment = _scalar_float32(scan, "angle_increment")
-    range_min = _scalar_float32(scan, "range_min")
-    range_max = _scalar_float32(scan, "range_max")
-    for name, value in (("angle_min", angle_min), ("angle_max", angle_max), ("angle_increment", angle_increment)):
-        if not math.isfinite(value):
-            raise SensorDataError(name, float(value), "is not finite")
-    if angle_increment == 0:
-        raise SensorDataError("angle_increment", 0.0, "is zero")
+    key = _plain_key(*(getattr(scan, name, None) for name in _PROJECTION_FIELDS))
+    scalars = _SCAN_PROJECTIONS.get(key) if key is not None else None
+    if scalars is None:
+        scalars = _projection_scalars(scan)
+        if key is not None:
+            _remember(_SCAN_PROJECTIONS, key, scalars)
+    angle_min, angle_increment, range_min, range_max, inf_replacement = scalars
     ranges = np.ascontiguousarray(_ranges_array(scan.ranges))
     n = ranges.shape[0]
     # float32 against float32 (range_max promoted to double compares the same);
     # with inf_is_valid, +inf becomes range_max - 0.0001 (float32) first
-    cos_a, sin_a = beam_directions(float(angle_min), float(angle_increment), n)
+    cos_a, sin_a = beam_directions(angle_min, angle_increment, n)
     points = _kernels.project_scan(ranges, cos_a, sin_a, range_min, range_max, bool(inf_is_valid),
-                                   np.float32(range_max - _INF_EPSILON))
+                                   inf_replacement)
     if high_fidelity and n == 1 and points.shape[0]:
         points[:] = np.nan
     return points

@@ -389,3 +389,47 @@ def test_range_to_reading_names_the_bad_field():
     with pytest.raises(SensorDataError) as info:
         sensor_data.range_to_reading(NS(field_of_view=0.5))
     assert info.value.field == "header"
+
+
+def _clear_scan_caches():
+    for cache in (sensor_data._SCAN_GEOMETRIES_ACCEPTED, sensor_data._SCAN_SPANS, sensor_data._SCAN_PROJECTIONS):
+        cache.clear()
+
+
+def _outcome(scan):
+    """What the obstacle layer's three steps give for `scan`: the points, or the error's fields."""
+    try:
+        sensor_data.check_scan_duration(scan)
+        sensor_data.check_scan_geometry(scan)
+        return sensor_data.laser_scan_to_points(scan).tobytes()
+    except SensorDataError as error:
+        return (error.field, repr(error.value), error.reason)
+
+
+def test_a_geometry_checked_once_gives_every_later_scan_what_a_fresh_check_gives():
+    rng = np.random.default_rng(11)
+    ranges = rng.uniform(0.0, 7.0, 1081).astype(np.float32)
+    good = dict(angle_min=-2.35619449, angle_increment=0.004363323)
+    scans = [
+        make_scan(ranges, **good),
+        make_scan(ranges, **good, time_increment=1e-4),
+        make_scan(ranges, **good, range_max=3.0),
+        make_scan(ranges, angle_min=-2.35619449, angle_increment=-0.004363323, angle_max=2.35619449),  # wrong sign
+        make_scan(ranges[:500], **good, angle_max=2.35619449),  # too few readings for its angles
+        make_scan(ranges, **good, time_increment=1e30),  # a duration out of ros::Duration's range
+        make_scan(ranges, angle_min=float("nan"), angle_increment=0.004363323),
+        make_scan(ranges, angle_min=-2.35619449, angle_increment=0.0),
+    ]
+    for scan in scans:
+        _clear_scan_caches()
+        expected = _outcome(scan)
+        # the same scan again (now from the caches), and after every other geometry was seen
+        assert _outcome(scan) == expected
+        for other in scans:
+            _outcome(other)
+        assert _outcome(scan) == expected
+    # a stamp that puts the last beam out of ros::Time's range is refused even when the span is known
+    late = make_scan(ranges, **good, time_increment=1e-4)
+    late.header.stamp = NS(secs=2 ** 32 - 1, nsecs=999999999)
+    field, _, reason = _outcome(late)
+    assert field == "time_increment" and "out of ros::Time's range" in reason

@@ -456,6 +456,14 @@ class RosHost(Host):
                 shared.tf_listener = WireTransformListener(shared.tf_buffer, self)
         return shared.tf_buffer
 
+    def _buffer(self):
+        # the buffer once made (every lookup of every cycle), else the property that makes it
+        shared = self._shared
+        buffer = shared.tf_buffer
+        if buffer is None or (shared.tf_listener is None and shared.make_listener):
+            return self.tf_buffer
+        return buffer
+
     def _to_rostime(self, stamp):
         if isinstance(stamp, rospy.Time):
             return stamp
@@ -471,7 +479,7 @@ class RosHost(Host):
         return rospy.Time(ns // 1000000000, ns % 1000000000)
 
     def lookup_transform(self, target_frame, source_frame, stamp, timeout=0.0):
-        buffer = self.tf_buffer
+        buffer = self._buffer()
         when = self._to_rostime(stamp)
         try:
             if timeout and timeout > 0.0:
@@ -498,8 +506,8 @@ class RosHost(Host):
         try:
             if not timeout:
                 # what tf2_ros's Buffer.can_transform does for a zero timeout, without its Duration objects
-                return bool(self.tf_buffer.can_transform_core(target_frame, source_frame, when)[0])
-            return bool(self.tf_buffer.can_transform(target_frame, source_frame, when,
+                return bool(self._buffer().can_transform_core(target_frame, source_frame, when)[0])
+            return bool(self._buffer().can_transform(target_frame, source_frame, when,
                                                      rospy.Duration.from_sec(timeout)))
         except (tf2_ros.TransformException, rospy.ROSException):
             return False
