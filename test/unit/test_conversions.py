@@ -405,3 +405,44 @@ def test_time_from_ns_is_exact():
     # no float on the way: a stamp beyond float64's nanosecond precision stays exact
     t = conversions.time_from_ns(1766000000123456789)
     assert (t.secs, t.nsecs) == (1766000000, 123456789) and t.to_nsec() == 1766000000123456789
+
+
+def _serialized(msg, seq):
+    msg.header.seq = seq
+    buff = io.BytesIO()
+    msg.serialize(buff)
+    return buff.getvalue()
+
+
+def test_light_grid_and_update_bytes_are_the_messages_genpy_serialization():
+    from costmap_2d_py.ros import publisher
+
+    rng = np.random.default_rng(9)
+    for width, height in ((1, 1), (7, 3), (120, 120), (0, 0)):
+        data = rng.integers(-1, 101, width * height).astype(np.int8)
+        stamp = float(rng.uniform(0.0, 2e9))
+        grid = publisher.make_occupancy_grid("odom", stamp, float(np.float32(0.05)), width, height,
+                                             -3.025, 4.5 + 1e-9, data)
+        expected = _serialized(conversions.grid_to_message(grid), 77)
+        assert conversions.LIGHT_PACKERS["nav_msgs/OccupancyGrid"](77, grid) == expected
+        x, y = int(rng.integers(0, 50)), int(rng.integers(0, 50))
+        update = publisher.make_occupancy_grid_update("map", stamp, x, y, width, height, data)
+        expected = _serialized(conversions.update_to_message(update), 78)
+        assert conversions.LIGHT_PACKERS["map_msgs/OccupancyGridUpdate"](78, update) == expected
+    # a grid whose data does not fill it is refused, as the message conversion refuses it
+    bad = publisher.make_occupancy_grid("odom", 1.0, 0.05, 4, 4, 0.0, 0.0, np.zeros(15, dtype=np.int8))
+    with pytest.raises(ValueError):
+        conversions.LIGHT_PACKERS["nav_msgs/OccupancyGrid"](1, bad)
+
+
+def test_light_footprint_bytes_from_its_point32_array_or_its_points():
+    from types import SimpleNamespace
+
+    xyz32 = np.array([[0.25, 0.2, 0.0], [-0.25, 0.2, 0.0], [0.1234567, -7.5, 0.0]], dtype=np.float32)
+    points = [SimpleNamespace(x=float(px), y=float(py), z=0.0) for px, py, _ in xyz32.tolist()]
+    header = SimpleNamespace(seq=0, stamp=1000.2, frame_id="odom")
+    expected = _serialized(conversions.polygon_stamped(xyz32.tolist(), "odom", 1000.2), 5)
+    with_array = SimpleNamespace(header=header, polygon=SimpleNamespace(points=points, xyz32=xyz32))
+    without = SimpleNamespace(header=header, polygon=SimpleNamespace(points=points))
+    assert conversions.footprint_bytes(5, with_array) == expected
+    assert conversions.footprint_bytes(5, without) == expected

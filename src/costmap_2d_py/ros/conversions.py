@@ -164,6 +164,58 @@ def update_to_message(update):
     return msg
 
 
+_GRID_INFO = struct.Struct("<IIfII7d")
+_GRID_WINDOW = struct.Struct("<iiII")
+
+
+def _header_bytes(seq, header):
+    time = to_time(header.stamp)
+    frame = header.frame_id.encode("utf-8")
+    return b"".join((_HEADER_FIXED.pack(seq, time.secs, time.nsecs), _U32.pack(len(frame)), frame))
+
+
+def grid_bytes(seq, grid):
+    """A publisher light OccupancyGrid serialized as nav_msgs/OccupancyGrid,
+    header.seq = `seq`: grid_to_message's bytes, packed at once (no message
+    object, the data written as it is)."""
+    info = grid.info
+    load = to_time(info.map_load_time)
+    width, height = int(info.width), int(info.height)
+    data = _int8_flat(grid.data, width * height, "OccupancyGrid.data")
+    position, orientation = info.origin.position, info.origin.orientation
+    return b"".join((
+        _header_bytes(seq, grid.header),
+        _GRID_INFO.pack(load.secs, load.nsecs, info.resolution, width, height, position.x, position.y, position.z,
+                        orientation.x, orientation.y, orientation.z, orientation.w),
+        _U32.pack(data.size), data.tobytes()))
+
+
+def grid_update_bytes(seq, update):
+    """A publisher light update serialized as map_msgs/OccupancyGridUpdate
+    (update_to_message's bytes), header.seq = `seq`."""
+    width, height = int(update.width), int(update.height)
+    data = _int8_flat(update.data, width * height, "OccupancyGridUpdate.data")
+    return b"".join((_header_bytes(seq, update.header), _GRID_WINDOW.pack(int(update.x), int(update.y), width, height),
+                     _U32.pack(data.size), data.tobytes()))
+
+
+def footprint_bytes(seq, light):
+    """A light PolygonStamped (the costmap's footprint: polygon.xyz32, else
+    polygon.points) serialized, header.seq = `seq`."""
+    points = getattr(light.polygon, "xyz32", None)
+    if points is None:
+        points = [(p.x, p.y, getattr(p, "z", 0.0)) for p in light.polygon.points]
+    return polygon_stamped_bytes(seq, points, light.header.frame_id, light.header.stamp)
+
+
+# Light messages that a publication sends as bytes packed here, by type.
+LIGHT_PACKERS = {
+    "geometry_msgs/PolygonStamped": footprint_bytes,
+    "nav_msgs/OccupancyGrid": grid_bytes,
+    "map_msgs/OccupancyGridUpdate": grid_update_bytes,
+}
+
+
 def occupancy_grid_update_to_array(msg):
     """map_msgs/OccupancyGridUpdate -> (x, y, (height, width) int8 window)."""
     return int(msg.x), int(msg.y), maps.grid_data_to_array(msg.data, msg.width, msg.height)

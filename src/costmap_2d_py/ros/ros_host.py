@@ -328,6 +328,7 @@ class _RosPublication:
         self.type_name = type_name
         self.latch = latch
         self.msg_class = message_class(type_name)
+        self._packer = conversions.LIGHT_PACKERS.get(type_name)
         listener = _PeerListener(self, on_subscribe) if on_subscribe is not None else None
         self._pub = rospy.Publisher(topic, self.msg_class, latch=latch, queue_size=queue_size,
                                     subscriber_listener=listener)
@@ -350,15 +351,11 @@ class _RosPublication:
     def publish(self, msg):
         if not self.latch and self._pub.get_num_connections() == 0:
             return  # nobody listens (rospy would drop it too): build nothing
-        if self.type_name == "geometry_msgs/PolygonStamped" and not isinstance(msg, genpy.Message):
-            # the footprint, every cycle: its bytes packed at once; rospy
-            # numbers the message impl.seq + 1 as it would a genpy one
+        if self._packer is not None and not isinstance(msg, genpy.Message):
+            # the footprint and the grids, every cycle: their bytes packed at
+            # once; rospy numbers the message impl.seq + 1 as it would a genpy one
             raw = rospy.AnyMsg()
-            points = getattr(msg.polygon, "xyz32", None)  # the costmap's footprint carries its Point32 array
-            if points is None:
-                points = [(p.x, p.y, getattr(p, "z", 0.0)) for p in msg.polygon.points]
-            raw._buff = conversions.polygon_stamped_bytes(self._pub.impl.seq + 1, points, msg.header.frame_id,
-                                                          msg.header.stamp)
+            raw._buff = self._packer(self._pub.impl.seq + 1, msg)
             self._pub.publish(raw)
             return
         self._pub.publish(self.to_message(msg))
