@@ -446,3 +446,19 @@ def test_light_footprint_bytes_from_its_point32_array_or_its_points():
     without = SimpleNamespace(header=header, polygon=SimpleNamespace(points=points))
     assert conversions.footprint_bytes(5, with_array) == expected
     assert conversions.footprint_bytes(5, without) == expected
+
+
+def test_light_voxel_grid_bytes_are_the_messages_genpy_serialization():
+    rng = np.random.default_rng(4)
+    light = {
+        "header": {"frame_id": "odom", "stamp": 1000.4},
+        "data": rng.integers(0, 2 ** 32, 100 * 80, dtype=np.uint64).astype(np.uint32),
+        "origin": {"x": -2.5, "y": 1.25, "z": 0.0},
+        "resolutions": {"x": 0.05, "y": 0.05, "z": 0.2},
+        "size_x": 100, "size_y": 80, "size_z": 10,
+    }
+    expected = _serialized(conversions.voxel_grid_message(light), 12)
+    assert conversions.LIGHT_PACKERS["costmap_2d_py/VoxelGrid"](12, light) == expected
+    light["size_x"] = 99
+    with pytest.raises(ValueError):
+        conversions.LIGHT_PACKERS["costmap_2d_py/VoxelGrid"](1, light)

@@ -376,3 +376,15 @@ def test_print_helpers():
     vg.mark_voxel(1, 0, 1)
     assert vg.voxel_grid_string() == "Layer z = 0:\n   |\n   |\nLayer z = 1:\n # |\n   |\n"
     assert vg.column_grid_string() == "Column view:\n # |\n   |\n"
+
+
+def test_popcount32_and_the_constant_time_threshold_match_the_counting_loop():
+    from costmap_2d_py.kernels import voxel as kernels
+
+    rng = np.random.default_rng(17)
+    values = [0, 1, 0xFFFF, 0x10000, 0xFFFFFFFF, 0x80000001] + rng.integers(0, 2 ** 32, 5000).tolist()
+    for value in values:
+        assert kernels.popcount32(value) == bin(value).count("1") == kernels.num_bits(value)
+        for threshold in (-1, 0, 1, 5, 15, 16, 32):
+            assert kernels._at_most_bits(value, threshold) == kernels.bits_below_threshold(value, threshold), \
+                (value, threshold)

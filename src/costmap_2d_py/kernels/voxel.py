@@ -69,6 +69,22 @@ def bits_below_threshold(n, bit_threshold):
 
 
 @numba.njit(cache=True, nogil=True)
+def popcount32(n):
+    """Number of set bits of the low 32 bits of `n`, without a loop (SWAR)."""
+    v = np.int64(n) & 0xFFFFFFFF  # int64 throughout: no step can overflow it
+    v = v - ((v >> 1) & 0x55555555)
+    v = (v & 0x33333333) + ((v >> 2) & 0x33333333)
+    v = (v + (v >> 4)) & 0x0F0F0F0F
+    return ((v * 0x01010101) & 0xFFFFFFFF) >> 24
+
+
+@numba.njit(cache=True, nogil=True)
+def _at_most_bits(n, bit_threshold):
+    """bits_below_threshold for a value of at most 32 bits, in constant time."""
+    return n == 0 or popcount32(n) <= bit_threshold
+
+
+@numba.njit(cache=True, nogil=True)
 def _cmin(a, b):
     # std::min(a, b): b only when b < a, so a NaN in b is ignored, one in a kept.
     return b if b < a else a
@@ -101,7 +117,7 @@ def get_voxel(data, size_x, size_y, size_z, x, y, z):
     if not _in_grid(size_x, size_y, size_z, x, y, z):
         return UNKNOWN
     full_mask = (np.int64(1) << (z + 16)) | (np.int64(1) << z)
-    bits = num_bits(np.int64(data[y * size_x + x]) & full_mask)
+    bits = popcount32(np.int64(data[y * size_x + x]) & full_mask)
     if bits < 1:
         return FREE
     if bits < 2:
@@ -119,9 +135,9 @@ def get_voxel_column(data, size_x, size_y, x, y, unknown_threshold, marked_thres
     col = np.int64(data[y * size_x + x])
     marked_bits = col >> 16
     unknown_bits = (col >> 16) ^ (col & _LOW16)
-    if not bits_below_threshold(marked_bits, marked_threshold):
+    if not _at_most_bits(marked_bits, marked_threshold):
         return MARKED
-    if not bits_below_threshold(unknown_bits, unknown_threshold):
+    if not _at_most_bits(unknown_bits, unknown_threshold):
         return UNKNOWN
     return FREE
 
@@ -148,7 +164,7 @@ def mark_voxel_in_map(data, size_x, size_y, size_z, x, y, z, marked_threshold):
     index = y * size_x + x
     col = np.int64(data[index]) | full_mask
     data[index] = col
-    return not bits_below_threshold(col >> 16, marked_threshold)
+    return not _at_most_bits(col >> 16, marked_threshold)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -174,7 +190,7 @@ def clear_voxel_in_map(data, costmap, size_x, size_y, size_z, x, y, z):
     col = np.int64(data[index]) & ~full_mask
     data[index] = col
     unknown_bits = (col >> 16) ^ (col & _LOW16)
-    if bits_below_threshold(unknown_bits, 1) and bits_below_threshold(col >> 16, 1):
+    if _at_most_bits(unknown_bits, 1) and _at_most_bits(col >> 16, 1):
         costmap[index] = 0
     return True
 
@@ -211,8 +227,8 @@ def _visit(action, data, costmap, offset, z_mask, unknown_threshold, mark_thresh
     if action == ACTION_CLEAR_IN_MAP:
         marked_bits = col >> 16
         unknown_bits = (col >> 16) ^ (col & _LOW16)
-        if bits_below_threshold(marked_bits, mark_threshold):
-            if bits_below_threshold(unknown_bits, unknown_threshold):
+        if _at_most_bits(marked_bits, mark_threshold):
+            if _at_most_bits(unknown_bits, unknown_threshold):
                 costmap[offset] = free_cost
             else:
                 costmap[offset] = unknown_cost

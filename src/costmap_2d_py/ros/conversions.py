@@ -208,14 +208,6 @@ def footprint_bytes(seq, light):
     return polygon_stamped_bytes(seq, points, light.header.frame_id, light.header.stamp)
 
 
-# Light messages that a publication sends as bytes packed here, by type.
-LIGHT_PACKERS = {
-    "geometry_msgs/PolygonStamped": footprint_bytes,
-    "nav_msgs/OccupancyGrid": grid_bytes,
-    "map_msgs/OccupancyGridUpdate": grid_update_bytes,
-}
-
-
 def occupancy_grid_update_to_array(msg):
     """map_msgs/OccupancyGridUpdate -> (x, y, (height, width) int8 window)."""
     return int(msg.x), int(msg.y), maps.grid_data_to_array(msg.data, msg.width, msg.height)
@@ -401,6 +393,18 @@ def voxel_grid_message(voxel_grid):
       resolutions            (x, y, z) metres per voxel
       size_x, size_y, size_z cells
     """
+    header, data, origin, resolutions, sizes = _voxel_grid_fields(voxel_grid)
+    msg = voxel_grid_class()()
+    msg.header = header
+    msg.data = data
+    msg.origin.x, msg.origin.y, msg.origin.z = origin
+    msg.resolutions.x, msg.resolutions.y, msg.resolutions.z = resolutions
+    msg.size_x, msg.size_y, msg.size_z = sizes
+    return msg
+
+
+def _voxel_grid_fields(voxel_grid):
+    """(header, data (uint32, flat), origin, resolutions, (size_x, size_y, size_z)) of a voxel grid description."""
     header = _field(voxel_grid, "header")
     frame_id = _field(header, "frame_id") if header is not None else _field(voxel_grid, "frame_id", "")
     stamp = _field(header, "stamp") if header is not None else _field(voxel_grid, "stamp", 0.0)
@@ -408,13 +412,20 @@ def voxel_grid_message(voxel_grid):
     data = np.ascontiguousarray(_field(voxel_grid, "data"), dtype=np.uint32).reshape(-1)
     if data.size != size_x * size_y:
         raise ValueError("VoxelGrid.data: %d columns for a %d x %d grid" % (data.size, size_x, size_y))
-    msg = voxel_grid_class()()
-    msg.header = make_header(frame_id or "", stamp if stamp is not None else 0.0)
-    msg.data = data
-    msg.origin.x, msg.origin.y, msg.origin.z = _xyz(_field(voxel_grid, "origin"), "origin")
-    msg.resolutions.x, msg.resolutions.y, msg.resolutions.z = _xyz(_field(voxel_grid, "resolutions"), "resolutions")
-    msg.size_x, msg.size_y, msg.size_z = size_x, size_y, size_z
-    return msg
+    return (make_header(frame_id or "", stamp if stamp is not None else 0.0), data,
+            _xyz(_field(voxel_grid, "origin"), "origin"), _xyz(_field(voxel_grid, "resolutions"), "resolutions"),
+            (size_x, size_y, size_z))
+
+
+_VOXEL_TAIL = struct.Struct("<3f3d3I")
+
+
+def voxel_grid_bytes(seq, voxel_grid):
+    """A voxel grid description serialized as costmap_2d_py/VoxelGrid
+    (voxel_grid_message's bytes), header.seq = `seq`."""
+    header, data, origin, resolutions, sizes = _voxel_grid_fields(voxel_grid)
+    return b"".join((_header_bytes(seq, header), _U32.pack(data.size), data.astype("<u4", copy=False).tobytes(),
+                     _VOXEL_TAIL.pack(*origin, *resolutions, *sizes)))
 
 
 class _PackedPointCloud(PointCloud):
@@ -627,3 +638,12 @@ def to_message(type_name, light):
     except KeyError:
         raise ValueError("no conversion to %s (known: %s)" % (type_name, ", ".join(sorted(_TO_MESSAGE)))) from None
     return converter(light)
+
+
+# Light messages that a publication sends as bytes packed here, by type.
+LIGHT_PACKERS = {
+    "geometry_msgs/PolygonStamped": footprint_bytes,
+    "nav_msgs/OccupancyGrid": grid_bytes,
+    "map_msgs/OccupancyGridUpdate": grid_update_bytes,
+    "costmap_2d_py/VoxelGrid": voxel_grid_bytes,
+}
