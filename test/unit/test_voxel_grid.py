@@ -388,3 +388,34 @@ def test_popcount32_and_the_constant_time_threshold_match_the_counting_loop():
         for threshold in (-1, 0, 1, 5, 15, 16, 32):
             assert kernels._at_most_bits(value, threshold) == kernels.bits_below_threshold(value, threshold), \
                 (value, threshold)
+
+
+def test_clearing_lines_with_the_2d_update_deferred_gives_the_per_voxel_update():
+    # clear_observation sets each crossed column's 2D cell once, after all its rays;
+    # the reference sets it at every voxel cleared: same data, same costmap
+    from costmap_2d_py.kernels import voxel as kernels
+
+    rng = np.random.default_rng(23)
+    size_x, size_y, size_z = 30, 20, 10
+    for _ in range(40):
+        start = rng.integers(0, 2 ** 32, size_x * size_y, dtype=np.uint64).astype(np.uint32)
+        costmap_start = rng.integers(0, 256, size_x * size_y).astype(np.uint8)
+        unknown_threshold, mark_threshold = int(rng.integers(0, 17)), int(rng.integers(0, 4))
+        lines = [(*rng.uniform(0, [size_x, size_y, size_z]), *rng.uniform(0, [size_x, size_y, size_z]))
+                 for _ in range(25)]
+        data_a, costmap_a = start.copy(), costmap_start.copy()
+        for line in lines:
+            kernels.raytrace_line(data_a, costmap_a, size_x, *line, 40, kernels.ACTION_CLEAR_IN_MAP,
+                                  unknown_threshold, mark_threshold, 0, 255, 0)
+        data_b, costmap_b = start.copy(), costmap_start.copy()
+        seen = np.zeros(size_x * size_y, dtype=np.uint8)
+        crossed = np.empty(size_x * size_y, dtype=np.int64)
+        count = 0
+        for line in lines:
+            count = kernels._walk_line(data_b, costmap_b, size_x, *line, 40, kernels.ACTION_CLEAR_DEFERRED,
+                                       unknown_threshold, mark_threshold, 0, 255, 0, seen, crossed, count)
+        assert np.array_equal(data_a, data_b)
+        assert len(set(crossed[:count].tolist())) == count  # each column listed once
+        for offset in crossed[:count]:
+            kernels._column_to_map(data_b, costmap_b, offset, unknown_threshold, mark_threshold, 0, 255)
+        assert np.array_equal(costmap_a, costmap_b)

@@ -35,6 +35,9 @@ ACTION_CLEAR = 1
 """Raytrace action: clear every voxel on the line."""
 ACTION_CLEAR_IN_MAP = 2
 """Raytrace action: clear the voxels and update the 2D costmap cell of each column."""
+ACTION_CLEAR_DEFERRED = 3
+"""Raytrace action: clear the voxels and list each column crossed once (its
+2D cell is set afterwards from its final state: see clear_observation)."""
 
 UINT_MAX = 4294967295
 
@@ -217,26 +220,48 @@ def line_in_grid(size_x, size_y, size_z, x0, y0, z0, x1, y1, z1):
 
 
 @numba.njit(cache=True, nogil=True)
-def _visit(action, data, costmap, offset, z_mask, unknown_threshold, mark_threshold, free_cost, unknown_cost):
+def _column_to_map(data, costmap, offset, unknown_threshold, mark_threshold, free_cost, unknown_cost):
+    # clearVoxelLineInMap's 2D update of one column: free or unknown unless too many voxels are marked
+    col = np.int64(data[offset])
+    marked_bits = col >> 16
+    unknown_bits = (col >> 16) ^ (col & _LOW16)
+    if _at_most_bits(marked_bits, mark_threshold):
+        if _at_most_bits(unknown_bits, unknown_threshold):
+            costmap[offset] = free_cost
+        else:
+            costmap[offset] = unknown_cost
+
+
+@numba.njit(cache=True, nogil=True)
+def _visit(action, data, costmap, offset, z_mask, unknown_threshold, mark_threshold, free_cost, unknown_cost,
+           seen, crossed, n_crossed):
     col = np.int64(data[offset])
     if action == ACTION_MARK:
         data[offset] = col | z_mask
-        return
-    col &= ~z_mask
-    data[offset] = col
+        return n_crossed
+    data[offset] = col & ~z_mask
     if action == ACTION_CLEAR_IN_MAP:
-        marked_bits = col >> 16
-        unknown_bits = (col >> 16) ^ (col & _LOW16)
-        if _at_most_bits(marked_bits, mark_threshold):
-            if _at_most_bits(unknown_bits, unknown_threshold):
-                costmap[offset] = free_cost
-            else:
-                costmap[offset] = unknown_cost
+        _column_to_map(data, costmap, offset, unknown_threshold, mark_threshold, free_cost, unknown_cost)
+    elif action == ACTION_CLEAR_DEFERRED and seen[offset] == 0:
+        seen[offset] = 1
+        crossed[n_crossed] = offset
+        n_crossed += 1
+    return n_crossed
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def raytrace_line(data, costmap, size_x, x0, y0, z0, x1, y1, z1, max_length, action,
                   unknown_threshold, mark_threshold, free_cost, unknown_cost, min_length=0):
+    """Walk the 3D Bresenham line (see _walk_line) with ACTION_MARK, ACTION_CLEAR
+    or ACTION_CLEAR_IN_MAP."""
+    _walk_line(data, costmap, size_x, x0, y0, z0, x1, y1, z1, max_length, action, unknown_threshold,
+               mark_threshold, free_cost, unknown_cost, min_length, np.zeros(0, dtype=np.uint8),
+               np.zeros(0, dtype=np.int64), 0)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _walk_line(data, costmap, size_x, x0, y0, z0, x1, y1, z1, max_length, action,
+               unknown_threshold, mark_threshold, free_cost, unknown_cost, min_length, seen, crossed, n_crossed):
     """Walk the 3D Bresenham line from cell (x0, y0, z0) to (x1, y1, z1)
     (fractional cell coordinates, already checked with `line_in_grid`) and
     apply `action` to every voxel on it, the start and the last one included.
@@ -252,11 +277,15 @@ def raytrace_line(data, costmap, size_x, x0, y0, z0, x1, y1, z1, max_length, act
     length is below it visits nothing; otherwise the walk starts min_length
     cells along the line (the cut to max_length still measured on the whole
     line). 0 leaves the line as it is.
+
+    ACTION_CLEAR_DEFERRED appends each column first crossed (seen[offset]
+    still 0) to `crossed` from index n_crossed on; returns the new count
+    (the other actions return n_crossed unchanged).
     """
     dist = math.sqrt((x0 - x1) * (x0 - x1) + (y0 - y1) * (y0 - y1) + (z0 - z1) * (z0 - z1))
     if min_length > 0:
         if np.int64(dist) < min_length:
-            return
+            return n_crossed
         # dist >= min_length >= 1 here
         x0 = x0 + (x1 - x0) / dist * min_length
         y0 = y0 + (y1 - y0) / dist * min_length
@@ -309,7 +338,8 @@ def raytrace_line(data, costmap, size_x, x0, y0, z0, x1, y1, z1, max_length, act
         steps = abs_da
 
     for _ in range(steps):
-        _visit(action, data, costmap, offset, z_mask, unknown_threshold, mark_threshold, free_cost, unknown_cost)
+        n_crossed = _visit(action, data, costmap, offset, z_mask, unknown_threshold, mark_threshold, free_cost,
+                           unknown_cost, seen, crossed, n_crossed)
         error_b += abs_db
         error_c += abs_dc
         if axis == 0:
@@ -336,7 +366,8 @@ def raytrace_line(data, costmap, size_x, x0, y0, z0, x1, y1, z1, max_length, act
             if error_c >= abs_da:
                 offset += step_y
                 error_c -= abs_da
-    _visit(action, data, costmap, offset, z_mask, unknown_threshold, mark_threshold, free_cost, unknown_cost)
+    return _visit(action, data, costmap, offset, z_mask, unknown_threshold, mark_threshold, free_cost,
+                  unknown_cost, seen, crossed, n_crossed)
 
 
 # --------------------------------------------------------------------------
@@ -445,6 +476,12 @@ def clear_observation(data, costmap, size_x, size_y, size_z, cloud, ox, oy, oz,
     if not ok:
         return min_x, min_y, max_x, max_y, 0
     traced = 0
+    # A column's 2D cell depends only on the column's state after its last
+    # clearing, and clearing only removes bits: setting each crossed column's
+    # cell once, after every ray, gives what setting it at every voxel gives.
+    seen = np.zeros(size_x * size_y, dtype=np.uint8)
+    crossed = np.empty(size_x * size_y, dtype=np.int64)
+    n_crossed = 0
     for i in range(cloud.shape[0]):
         wpx = np.float64(cloud[i, 0])
         wpy = np.float64(cloud[i, 1])
@@ -482,9 +519,9 @@ def clear_observation(data, costmap, size_x, size_y, size_z, cloud, ox, oy, oz,
         if not inside:
             continue
         if line_in_grid(size_x, size_y, size_z, sensor_x, sensor_y, sensor_z, point_x, point_y, point_z):
-            raytrace_line(data, costmap, size_x, sensor_x, sensor_y, sensor_z, point_x, point_y, point_z,
-                          cell_raytrace_range, ACTION_CLEAR_IN_MAP, unknown_threshold, mark_threshold,
-                          free_cost, unknown_cost, cell_raytrace_min_range)
+            n_crossed = _walk_line(data, costmap, size_x, sensor_x, sensor_y, sensor_z, point_x, point_y, point_z,
+                                   cell_raytrace_range, ACTION_CLEAR_DEFERRED, unknown_threshold, mark_threshold,
+                                   free_cost, unknown_cost, cell_raytrace_min_range, seen, crossed, n_crossed)
 
         # updateRaytraceBounds: the ray's end, no further than raytrace_range.
         dx = wpx - ox
@@ -503,4 +540,6 @@ def clear_observation(data, costmap, size_x, size_y, size_z, cloud, ox, oy, oz,
         endpoints[traced, 1] = wpy
         endpoints[traced, 2] = wpz
         traced += 1
+    for k in range(n_crossed):
+        _column_to_map(data, costmap, crossed[k], unknown_threshold, mark_threshold, free_cost, unknown_cost)
     return min_x, min_y, max_x, max_y, traced
