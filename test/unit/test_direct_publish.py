@@ -40,6 +40,8 @@ class FakeTransport:
         return True
 
     def close(self):
+        if self.done:
+            return  # as rospy's transports: closing twice does nothing
         self.closed += 1
         self.done = True
         if self.cleanup_cb is not None:
@@ -155,3 +157,4 @@ def test_install_makes_a_rospy_publisher_impl_send_through_direct_connections():
     assert _read_exactly(theirs, 4 + 4 + 5) == b"\x09\x00\x00\x00\x05\x00\x00\x00hello"
     assert connection.direct_sends == 2
     impl.close()
+

@@ -174,20 +174,30 @@ def _header_bytes(seq, header):
     return b"".join((_HEADER_FIXED.pack(seq, time.secs, time.nsecs), _U32.pack(len(frame)), frame))
 
 
+def _prefix_and_array(prefix, data):
+    """prefix, then data as a length-prefixed array: one buffer, the array
+    copied into it once (a 4000 x 4000 grid is 16 MB: every copy counts)."""
+    start = len(prefix)
+    out = bytearray(start + 4 + data.nbytes)
+    out[:start] = prefix
+    _U32.pack_into(out, start, data.size)
+    np.frombuffer(out, dtype=data.dtype, offset=start + 4)[:] = data
+    return out
+
+
 def grid_bytes(seq, grid):
     """A publisher light OccupancyGrid serialized as nav_msgs/OccupancyGrid,
     header.seq = `seq`: grid_to_message's bytes, packed at once (no message
-    object, the data written as it is)."""
+    object, the data copied once)."""
     info = grid.info
     load = to_time(info.map_load_time)
     width, height = int(info.width), int(info.height)
     data = _int8_flat(grid.data, width * height, "OccupancyGrid.data")
     position, orientation = info.origin.position, info.origin.orientation
-    return b"".join((
-        _header_bytes(seq, grid.header),
-        _GRID_INFO.pack(load.secs, load.nsecs, info.resolution, width, height, position.x, position.y, position.z,
-                        orientation.x, orientation.y, orientation.z, orientation.w),
-        _U32.pack(data.size), data.tobytes()))
+    return _prefix_and_array(
+        _header_bytes(seq, grid.header)
+        + _GRID_INFO.pack(load.secs, load.nsecs, info.resolution, width, height, position.x, position.y, position.z,
+                          orientation.x, orientation.y, orientation.z, orientation.w), data)
 
 
 def grid_update_bytes(seq, update):
@@ -195,8 +205,8 @@ def grid_update_bytes(seq, update):
     (update_to_message's bytes), header.seq = `seq`."""
     width, height = int(update.width), int(update.height)
     data = _int8_flat(update.data, width * height, "OccupancyGridUpdate.data")
-    return b"".join((_header_bytes(seq, update.header), _GRID_WINDOW.pack(int(update.x), int(update.y), width, height),
-                     _U32.pack(data.size), data.tobytes()))
+    return _prefix_and_array(
+        _header_bytes(seq, update.header) + _GRID_WINDOW.pack(int(update.x), int(update.y), width, height), data)
 
 
 def footprint_bytes(seq, light):
@@ -424,8 +434,9 @@ def voxel_grid_bytes(seq, voxel_grid):
     """A voxel grid description serialized as costmap_2d_py/VoxelGrid
     (voxel_grid_message's bytes), header.seq = `seq`."""
     header, data, origin, resolutions, sizes = _voxel_grid_fields(voxel_grid)
-    return b"".join((_header_bytes(seq, header), _U32.pack(data.size), data.astype("<u4", copy=False).tobytes(),
-                     _VOXEL_TAIL.pack(*origin, *resolutions, *sizes)))
+    out = _prefix_and_array(_header_bytes(seq, header), data.astype("<u4", copy=False))
+    out += _VOXEL_TAIL.pack(*origin, *resolutions, *sizes)
+    return out
 
 
 class _PackedPointCloud(PointCloud):
