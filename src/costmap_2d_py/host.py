@@ -504,9 +504,14 @@ class Host:
         self.log("fatal", text)
 
     def log_throttle(self, period, level, text, key=None):
-        """Log at most once per `period` seconds for `key` (default: the text)."""
+        """Log at most once per `period` seconds for `key` (default: the text).
+        `text` may be a function returning the line (with a key): it is then
+        built only when the line is emitted (a per-message note that is
+        mostly throttled away costs no formatting)."""
+        if callable(text) and key is None:
+            raise ValueError("log_throttle: a text built on demand needs a key")
         if self._throttle().should_emit(key if key is not None else (level, text), period):
-            self.log(level, text)
+            self.log(level, text() if callable(text) else text)
 
     def warn_throttle(self, period, text, key=None):
         self.log_throttle(period, "warn", text, key)

@@ -853,3 +853,22 @@ def test_zero_min_ranges_give_the_old_cells_exactly():
         results.append((olayer.costmap.copy(), bounds))
     np.testing.assert_array_equal(results[0][0], results[1][0])
     assert results[0][1] == results[1][1]
+
+
+def test_a_throttled_line_given_as_a_function_is_built_only_when_emitted():
+    from costmap_2d_py.host import InMemoryHost
+
+    host = InMemoryHost("/node", now=100.0)
+    built = []
+
+    def text():
+        built.append(host.now())
+        return "note %d" % len(built)
+
+    for t in (100.0, 100.5, 130.0, 161.0):
+        host.set_time(t)
+        host.log_throttle(60.0, "info", text, key="note")
+    assert built == [100.0, 161.0]
+    assert [line for level, line in host.logs if level == "info"] == ["note 1", "note 2"]
+    with pytest.raises(ValueError):
+        host.log_throttle(60.0, "info", text)

@@ -378,8 +378,8 @@ class ObstacleLayer(CostmapLayer):
             return
         self.host.log_throttle(
             60.0, "info",
-            "%s: source %s: %d of %d LaserScan ranges give no point (NaN %d, +inf %d, -inf %d, below range_min %d, "
-            "at or above range_max %d)%s; they neither mark nor clear"
+            lambda: "%s: source %s: %d of %d LaserScan ranges give no point (NaN %d, +inf %d, -inf %d, below "
+            "range_min %d, at or above range_max %d)%s; they neither mark nor clear"
             % (self.name, source, unused, ranges.size, nan, pos_inf, neg_inf, below, at_or_above,
                "; +inf is taken as range_max (inf_is_valid)" if inf_is_valid else ""),
             key=(self.name, source, "no_return"))
