@@ -462,3 +462,17 @@ def test_light_voxel_grid_bytes_are_the_messages_genpy_serialization():
     light["size_x"] = 99
     with pytest.raises(ValueError):
         conversions.LIGHT_PACKERS["costmap_2d_py/VoxelGrid"](1, light)
+
+
+def test_a_large_grid_is_packed_in_one_buffer_with_the_same_bytes():
+    from costmap_2d_py.ros import publisher
+
+    side = 1100  # 1.2 MB: over the one-copy threshold
+    data = (np.arange(side * side) % 101).astype(np.int8)
+    grid = publisher.make_occupancy_grid("map", 12.5, 0.05, side, side, -1.0, 2.0, data)
+    packed = conversions.LIGHT_PACKERS["nav_msgs/OccupancyGrid"](3, grid)
+    assert isinstance(packed, bytearray)
+    assert bytes(packed) == _serialized(conversions.grid_to_message(grid), 3)
+    update = publisher.make_occupancy_grid_update("map", 12.5, 0, 0, side, side, data)
+    assert bytes(conversions.LIGHT_PACKERS["map_msgs/OccupancyGridUpdate"](4, update)) == _serialized(
+        conversions.update_to_message(update), 4)

@@ -174,9 +174,15 @@ def _header_bytes(seq, header):
     return b"".join((_HEADER_FIXED.pack(seq, time.secs, time.nsecs), _U32.pack(len(frame)), frame))
 
 
+_ONE_COPY_BYTES = 1 << 20
+
+
 def _prefix_and_array(prefix, data):
-    """prefix, then data as a length-prefixed array: one buffer, the array
-    copied into it once (a 4000 x 4000 grid is 16 MB: every copy counts)."""
+    """prefix, then data as a length-prefixed array. A large array is copied
+    once, into one buffer (a 4000 x 4000 grid is 16 MB: every copy counts);
+    a small one goes the way that costs fewer Python steps."""
+    if data.nbytes < _ONE_COPY_BYTES:
+        return b"".join((prefix, _U32.pack(data.size), data.tobytes()))
     start = len(prefix)
     out = bytearray(start + 4 + data.nbytes)
     out[:start] = prefix
