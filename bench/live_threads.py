@@ -72,7 +72,8 @@ def _node_pid(player_pid):
 
 
 def _names(pid):
-    """tid -> the thread's name and the first frame below it (py-spy dump), when py-spy is there."""
+    """tid -> the thread's name (py-spy dump), when py-spy is there; a thread
+    that rospy or threading numbered ("Thread-N") also gets its innermost frame."""
     if shutil.which("py-spy") is None:
         return {}
     dump = subprocess.run(["py-spy", "dump", "--nonblocking", "--pid", str(pid)], capture_output=True,
@@ -83,8 +84,8 @@ def _names(pid):
         if match:
             current = int(match.group(1), 0)
             names[current] = match.group(3)
-        elif current is not None and line.strip() and names[current].count(" / ") == 0 \
-                and not names[current].startswith(("/", "costmap", "Main", "Dummy")):
+        elif current is not None and line.strip() and names[current].startswith("Thread-") \
+                and " / " not in names[current]:
             names[current] += " / " + line.strip().split(" (")[0]
     return names
 

@@ -378,15 +378,25 @@ def test_print_helpers():
     assert vg.column_grid_string() == "Column view:\n # |\n   |\n"
 
 
-def test_popcount32_and_the_constant_time_threshold_match_the_counting_loop():
+def test_the_constant_time_bit_count_and_threshold_match_the_counting_loop():
     from costmap_2d_py.kernels import voxel as kernels
+
+    def counting_loop(n, threshold):
+        # the reference's bitsBelowThreshold: count set bits, stop once past the threshold
+        count = 0
+        while n:
+            count += 1
+            if count > threshold:
+                return False
+            n &= n - 1
+        return True
 
     rng = np.random.default_rng(17)
     values = [0, 1, 0xFFFF, 0x10000, 0xFFFFFFFF, 0x80000001] + rng.integers(0, 2 ** 32, 5000).tolist()
     for value in values:
-        assert kernels.popcount32(value) == bin(value).count("1") == kernels.num_bits(value)
+        assert kernels.num_bits(value) == bin(value).count("1")
         for threshold in (-1, 0, 1, 5, 15, 16, 32):
-            assert kernels._at_most_bits(value, threshold) == kernels.bits_below_threshold(value, threshold), \
+            assert kernels.bits_below_threshold(value, threshold) == counting_loop(value, threshold), \
                 (value, threshold)
 
 

@@ -50,30 +50,7 @@ _LOW16 = 0xFFFF
 
 @numba.njit(cache=True, nogil=True)
 def num_bits(n):
-    """Number of set bits of a non-negative integer."""
-    count = 0
-    while n:
-        n &= n - 1
-        count += 1
-    return count
-
-
-@numba.njit(cache=True, nogil=True)
-def bits_below_threshold(n, bit_threshold):
-    """True when `n` has at most `bit_threshold` bits set (stops counting early,
-    as the reference does)."""
-    count = 0
-    while n:
-        count += 1
-        if count > bit_threshold:
-            return False
-        n &= n - 1
-    return True
-
-
-@numba.njit(cache=True, nogil=True)
-def popcount32(n):
-    """Number of set bits of the low 32 bits of `n`, without a loop (SWAR)."""
+    """Number of set bits of a 32-bit value (a voxel column), without a loop (SWAR)."""
     v = np.int64(n) & 0xFFFFFFFF  # int64 throughout: no step can overflow it
     v = v - ((v >> 1) & 0x55555555)
     v = (v & 0x33333333) + ((v >> 2) & 0x33333333)
@@ -82,9 +59,10 @@ def popcount32(n):
 
 
 @numba.njit(cache=True, nogil=True)
-def _at_most_bits(n, bit_threshold):
-    """bits_below_threshold for a value of at most 32 bits, in constant time."""
-    return n == 0 or popcount32(n) <= bit_threshold
+def bits_below_threshold(n, bit_threshold):
+    """True when the 32-bit `n` has at most `bit_threshold` bits set (0 bits
+    always passes, as the reference's early-stopping count does)."""
+    return n == 0 or num_bits(n) <= bit_threshold
 
 
 @numba.njit(cache=True, nogil=True)
@@ -120,7 +98,7 @@ def get_voxel(data, size_x, size_y, size_z, x, y, z):
     if not _in_grid(size_x, size_y, size_z, x, y, z):
         return UNKNOWN
     full_mask = (np.int64(1) << (z + 16)) | (np.int64(1) << z)
-    bits = popcount32(np.int64(data[y * size_x + x]) & full_mask)
+    bits = num_bits(np.int64(data[y * size_x + x]) & full_mask)
     if bits < 1:
         return FREE
     if bits < 2:
@@ -138,9 +116,9 @@ def get_voxel_column(data, size_x, size_y, x, y, unknown_threshold, marked_thres
     col = np.int64(data[y * size_x + x])
     marked_bits = col >> 16
     unknown_bits = (col >> 16) ^ (col & _LOW16)
-    if not _at_most_bits(marked_bits, marked_threshold):
+    if not bits_below_threshold(marked_bits, marked_threshold):
         return MARKED
-    if not _at_most_bits(unknown_bits, unknown_threshold):
+    if not bits_below_threshold(unknown_bits, unknown_threshold):
         return UNKNOWN
     return FREE
 
@@ -167,7 +145,7 @@ def mark_voxel_in_map(data, size_x, size_y, size_z, x, y, z, marked_threshold):
     index = y * size_x + x
     col = np.int64(data[index]) | full_mask
     data[index] = col
-    return not _at_most_bits(col >> 16, marked_threshold)
+    return not bits_below_threshold(col >> 16, marked_threshold)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -193,7 +171,7 @@ def clear_voxel_in_map(data, costmap, size_x, size_y, size_z, x, y, z):
     col = np.int64(data[index]) & ~full_mask
     data[index] = col
     unknown_bits = (col >> 16) ^ (col & _LOW16)
-    if _at_most_bits(unknown_bits, 1) and _at_most_bits(col >> 16, 1):
+    if bits_below_threshold(unknown_bits, 1) and bits_below_threshold(col >> 16, 1):
         costmap[index] = 0
     return True
 
@@ -225,8 +203,8 @@ def _column_to_map(data, costmap, offset, unknown_threshold, mark_threshold, fre
     col = np.int64(data[offset])
     marked_bits = col >> 16
     unknown_bits = (col >> 16) ^ (col & _LOW16)
-    if _at_most_bits(marked_bits, mark_threshold):
-        if _at_most_bits(unknown_bits, unknown_threshold):
+    if bits_below_threshold(marked_bits, mark_threshold):
+        if bits_below_threshold(unknown_bits, unknown_threshold):
             costmap[offset] = free_cost
         else:
             costmap[offset] = unknown_cost

@@ -168,9 +168,14 @@ _GRID_INFO = struct.Struct("<IIfII7d")
 _GRID_WINDOW = struct.Struct("<iiII")
 
 
-def _header_bytes(seq, header):
-    time = to_time(header.stamp)
-    frame = header.frame_id.encode("utf-8")
+_HEADER_FIXED = struct.Struct("<III")
+_U32 = struct.Struct("<I")
+
+
+def _header_bytes(seq, frame_id, stamp):
+    """A std_msgs/Header serialized: seq, the stamp (to_time), the frame id."""
+    time = to_time(stamp)
+    frame = frame_id.encode("utf-8")
     return b"".join((_HEADER_FIXED.pack(seq, time.secs, time.nsecs), _U32.pack(len(frame)), frame))
 
 
@@ -201,7 +206,7 @@ def grid_bytes(seq, grid):
     data = _int8_flat(grid.data, width * height, "OccupancyGrid.data")
     position, orientation = info.origin.position, info.origin.orientation
     return _prefix_and_array(
-        _header_bytes(seq, grid.header)
+        _header_bytes(seq, grid.header.frame_id, grid.header.stamp)
         + _GRID_INFO.pack(load.secs, load.nsecs, info.resolution, width, height, position.x, position.y, position.z,
                           orientation.x, orientation.y, orientation.z, orientation.w), data)
 
@@ -212,16 +217,21 @@ def grid_update_bytes(seq, update):
     width, height = int(update.width), int(update.height)
     data = _int8_flat(update.data, width * height, "OccupancyGridUpdate.data")
     return _prefix_and_array(
-        _header_bytes(seq, update.header) + _GRID_WINDOW.pack(int(update.x), int(update.y), width, height), data)
+        _header_bytes(seq, update.header.frame_id, update.header.stamp) + _GRID_WINDOW.pack(int(update.x), int(update.y), width, height), data)
 
 
-def footprint_bytes(seq, light):
-    """A light PolygonStamped (the costmap's footprint: polygon.xyz32, else
-    polygon.points) serialized, header.seq = `seq`."""
+def light_polygon_points(light):
+    """A light PolygonStamped's vertices: its polygon.xyz32 array (the
+    costmap's footprint carries one), else (x, y, z) of polygon.points."""
     points = getattr(light.polygon, "xyz32", None)
     if points is None:
         points = [(p.x, p.y, getattr(p, "z", 0.0)) for p in light.polygon.points]
-    return polygon_stamped_bytes(seq, points, light.header.frame_id, light.header.stamp)
+    return points
+
+
+def footprint_bytes(seq, light):
+    """A light PolygonStamped (the costmap's footprint) serialized, header.seq = `seq`."""
+    return polygon_stamped_bytes(seq, light_polygon_points(light), light.header.frame_id, light.header.stamp)
 
 
 def occupancy_grid_update_to_array(msg):
@@ -270,21 +280,15 @@ def polygon_stamped(points, frame_id="", stamp=0.0):
 
 footprint_to_polygon_stamped = polygon_stamped
 
-_HEADER_FIXED = struct.Struct("<III")
-_U32 = struct.Struct("<I")
-
 
 def polygon_stamped_bytes(seq, points, frame_id="", stamp=0.0):
     """polygon_stamped(points, frame_id, stamp) serialized, header.seq = `seq`:
     the same bytes as genpy's, packed at once (no Point32 object per vertex)."""
-    time = to_time(stamp)
-    frame = frame_id.encode("utf-8")
     if isinstance(points, np.ndarray) and points.dtype == np.float32 and points.ndim == 2 and points.shape[1] == 3:
         vertices = np.ascontiguousarray(points, dtype="<f4")  # already Point32's layout (the footprint's)
     else:
         vertices = np.ascontiguousarray(_points_array(points) if len(points) else np.zeros((0, 3)), dtype="<f4")
-    return b"".join((_HEADER_FIXED.pack(seq, time.secs, time.nsecs), _U32.pack(len(frame)), frame,
-                     _U32.pack(vertices.shape[0]), vertices.tobytes()))
+    return b"".join((_header_bytes(seq, frame_id, stamp), _U32.pack(vertices.shape[0]), vertices.tobytes()))
 
 
 # --------------------------------------------------------------------------
@@ -440,7 +444,7 @@ def voxel_grid_bytes(seq, voxel_grid):
     """A voxel grid description serialized as costmap_2d_py/VoxelGrid
     (voxel_grid_message's bytes), header.seq = `seq`."""
     header, data, origin, resolutions, sizes = _voxel_grid_fields(voxel_grid)
-    out = _prefix_and_array(_header_bytes(seq, header), data.astype("<u4", copy=False))
+    out = _prefix_and_array(_header_bytes(seq, header.frame_id, header.stamp), data.astype("<u4", copy=False))
     out += _VOXEL_TAIL.pack(*origin, *resolutions, *sizes)
     return out
 

@@ -313,7 +313,7 @@ def light_to_message(type_name, light):
     """A light message (attribute layout of the message, numpy arrays, float
     stamps: what the core and the publisher build) -> the genpy message."""
     if type_name == "geometry_msgs/PolygonStamped":
-        points = [(p.x, p.y, getattr(p, "z", 0.0)) for p in light.polygon.points]
+        points = conversions.light_polygon_points(light)
         return conversions.polygon_stamped(points, light.header.frame_id, light.header.stamp)
     return conversions.to_message(type_name, light)
 
