@@ -26,7 +26,7 @@ import pytest
 from costmap_2d_py.cost_values import INSCRIBED_INFLATED_OBSTACLE, LETHAL_OBSTACLE, NO_INFORMATION
 from costmap_2d_py.kernels import inflation as kernels
 from costmap_2d_py.layered_costmap import LayeredCostmap
-from costmap_2d_py.layers.inflation_layer import InflationLayer
+from costmap_2d_py.layers.inflation_layer import InflationLayer, build_bin_table
 from costmap_2d_py.host import InMemoryHost
 
 from test_inflation_layer import python_cost, python_inflate
@@ -34,7 +34,7 @@ from test_inflation_layer import python_cost, python_inflate
 
 def _tables(r, resolution=0.05, inscribed=0.3, factor=10.0):
     distances = kernels.build_distance_table(r)
-    bins, bin_distances = kernels.build_bin_table(distances, r)
+    bins, bin_distances = build_bin_table(distances, r)
     costs = kernels.build_cost_table(distances, resolution, inscribed, factor)
     return bins, costs, int(bin_distances.size)
 

@@ -29,7 +29,8 @@ from costmap_2d_py.cost_values import (
 )
 from costmap_2d_py.layer import Layer
 from costmap_2d_py.layered_costmap import LayeredCostmap
-from costmap_2d_py.layers.inflation_layer import FLT_MAX, InflationLayer
+from costmap_2d_py.kernels import inflation as kernels
+from costmap_2d_py.layers.inflation_layer import FLT_MAX, InflationLayer, build_bin_table
 
 from costmap_test_helpers import (
     MAX_Z,
@@ -414,6 +415,26 @@ def test_large_radius_tables_match_glibc():
     glibc = np.vectorize(c_hypot)(ii, jj)
     assert np.count_nonzero(python_hypot != glibc) > 0
     assert np.array_equal(layer.cached_distances, glibc)
+
+
+@pytest.mark.parametrize("r", [1, 2, 11, 60, 250])
+def test_bin_table_numbers_the_distinct_distances_in_order(r):
+    """The reference keys a std::map by the exact double distance: one bin per
+    distinct value within the radius, in increasing order; -1 beyond it."""
+    distances = kernels.build_distance_table(r)
+    table, bin_distances = build_bin_table(distances, r)
+    assert table.dtype == np.int32 and table.shape == distances.shape
+    values = sorted({float(d) for d in distances.ravel() if d <= r})
+    assert bin_distances.tolist() == values
+    assert bin_distances[0] == 0.0
+    for i in range(r + 2):
+        for j in range(r + 2):
+            if distances[i, j] <= r:
+                assert bin_distances[table[i, j]] == distances[i, j]
+            else:
+                assert table[i, j] == -1
+    assert table[r, 0] == len(values) - 1  # hypot(r, 0) == r is the largest
+    assert table[r + 1, 0] == -1
 
 
 # ==================================================================================

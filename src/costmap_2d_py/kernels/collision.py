@@ -35,7 +35,7 @@ def line_cost(flat_map, size_x, x0, y0, x1, y1, unknown_is_valid):
     flat_map: uint8 (size_x * size_y,) costs; the ends must be in the grid.
     Returns an int 0..255.
     """
-    abs_da, abs_db, error_b, offset_a, offset_b, offset, end = line_setup(size_x, x0, y0, x1, y1, UINT_MAX)
+    abs_da, abs_db, error_b, offset_a, offset_b, offset, end = line_setup(size_x, x0, y0, x1, y1, np.int64(UINT_MAX))
     cost = np.int64(0)
     for step in range(end + 1):
         cell = np.int64(flat_map[offset])

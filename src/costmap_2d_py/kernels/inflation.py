@@ -93,30 +93,6 @@ def build_cost_table(distances, resolution, inscribed_radius, weight):
     return out
 
 
-@numba.njit(cache=True, nogil=True)
-def build_bin_table(distances, cell_radius):
-    """Number the distinct distances <= cell_radius in increasing order.
-
-    Returns (bin_table, bin_distances): bin_table int32 of the shape of
-    `distances`, the bin of each (|dx|, |dy|) or -1 beyond the radius (the
-    reference does not enqueue those); bin_distances float64 (n_bins,),
-    sorted, bin_distances[0] == 0.0. Equality is exact on the doubles, as
-    for the reference's std::map keys.
-    """
-    limit = float(cell_radius)
-    flat = distances.ravel()
-    inside = flat[flat <= limit]
-    bin_distances = np.unique(inside)
-    n0, n1 = distances.shape
-    table = np.full((n0, n1), -1, dtype=np.int32)
-    for i in range(n0):
-        for j in range(n1):
-            d = distances[i, j]
-            if d <= limit:
-                table[i, j] = np.searchsorted(bin_distances, d)
-    return table, bin_distances
-
-
 # --------------------------------------------------------------------------
 # Reference-order propagation
 
@@ -231,7 +207,7 @@ def _propagate(
                         state[_ST_I] = i
                         state[_ST_FREE_TOP] = free_top
                         return 1
-                    free_top = _push(0, i, j, i, j, entries, chunk_next, chunk_count,
+                    free_top = _push(np.int64(0), i, j, i, j, entries, chunk_next, chunk_count,
                                      free_stack, free_top, bin_head, bin_tail)
                     seen[row + i] = 1  # pending in bin 0
                 i += 1
@@ -259,10 +235,12 @@ def _propagate(
                     return 1
                 base = (c * CHUNK_ENTRIES + pos) * _ENTRY_WORDS
                 pos += 1
-                x = entries[base]
-                y = entries[base + 1]
-                sx = entries[base + 2]
-                sy = entries[base + 3]
+                # int64 throughout, so that every _push call has one
+                # signature (each distinct one is a compile at a cold start)
+                x = np.int64(entries[base])
+                y = np.int64(entries[base + 1])
+                sx = np.int64(entries[base + 2])
+                sy = np.int64(entries[base + 3])
                 index = y * size_x + x
                 if seen[index] == _VISITED:
                     continue
@@ -284,7 +262,7 @@ def _propagate(
                     n = index - 1
                     q = seen[n]
                     if q != _VISITED:
-                        nb = bin_table[abs(x - 1 - sx), dy]
+                        nb = np.int64(bin_table[abs(x - 1 - sx), dy])
                         if nb >= b and (q == 0 or q > nb + 1 or q > exact_bins):
                             free_top = _push(nb, x - 1, y, sx, sy, entries, chunk_next, chunk_count,
                                              free_stack, free_top, bin_head, bin_tail)
@@ -293,7 +271,7 @@ def _propagate(
                     n = index - size_x
                     q = seen[n]
                     if q != _VISITED:
-                        nb = bin_table[dx, abs(y - 1 - sy)]
+                        nb = np.int64(bin_table[dx, abs(y - 1 - sy)])
                         if nb >= b and (q == 0 or q > nb + 1 or q > exact_bins):
                             free_top = _push(nb, x, y - 1, sx, sy, entries, chunk_next, chunk_count,
                                              free_stack, free_top, bin_head, bin_tail)
@@ -302,7 +280,7 @@ def _propagate(
                     n = index + 1
                     q = seen[n]
                     if q != _VISITED:
-                        nb = bin_table[abs(x + 1 - sx), dy]
+                        nb = np.int64(bin_table[abs(x + 1 - sx), dy])
                         if nb >= b and (q == 0 or q > nb + 1 or q > exact_bins):
                             free_top = _push(nb, x + 1, y, sx, sy, entries, chunk_next, chunk_count,
                                              free_stack, free_top, bin_head, bin_tail)
@@ -311,7 +289,7 @@ def _propagate(
                     n = index + size_x
                     q = seen[n]
                     if q != _VISITED:
-                        nb = bin_table[dx, abs(y + 1 - sy)]
+                        nb = np.int64(bin_table[dx, abs(y + 1 - sy)])
                         if nb >= b and (q == 0 or q > nb + 1 or q > exact_bins):
                             free_top = _push(nb, x, y + 1, sx, sy, entries, chunk_next, chunk_count,
                                              free_stack, free_top, bin_head, bin_tail)
@@ -343,7 +321,8 @@ def inflate_reference(
     [min_j, max_j): the window already grown by cell_radius and clamped to
     the grid; its LETHAL cells seed the propagation, which may write cells
     up to cell_radius beyond it, as the reference does. bin_table int32 and
-    cost_table uint8, both (r+2, r+2), from the build_* functions above.
+    cost_table uint8, both (r+2, r+2), from build_bin_table (in
+    layers/inflation_layer.py: numpy, not a kernel) and build_cost_table.
     seen: flat uint8 scratch of the grid's size, all zero on entry; it is
     all zero again on return (only the touched region is cleared).
     entries..free_stack: a pool from `new_chunk_pool` (contents ignored).
@@ -362,8 +341,10 @@ def inflate_reference(
     for c in range(n_chunks - 1, -1, -1):
         free_stack[free_top] = c
         free_top += 1
-    bin_head = np.full(n_bins, -1, dtype=np.int32)
-    bin_tail = np.full(n_bins, -1, dtype=np.int32)
+    bin_head = np.empty(n_bins, dtype=np.int32)
+    bin_head[:] = -1
+    bin_tail = np.empty(n_bins, dtype=np.int32)
+    bin_tail[:] = -1
     state = np.zeros(7, dtype=np.int64)
     state[_ST_PHASE] = _PHASE_SEEDS
     state[_ST_J] = min_j
@@ -536,8 +517,8 @@ _FAR = 32767
 def build_cost_by_squared_distance(bin_table, cost_table, cell_radius):
     """The cost of each squared distance, for the banded transform.
 
-    bin_table int32, cost_table uint8, both (r+2, r+2), from the build_*
-    functions. Returns (table, ok): table uint8 (r*r + 1,), table[dx^2 +
+    bin_table int32, cost_table uint8, both (r+2, r+2), as for
+    inflate_reference. Returns (table, ok): table uint8 (r*r + 1,), table[dx^2 +
     dy^2] == cost_table[dx, dy] for every offset within the radius; ok is
     False when the banded transform cannot reproduce the tables: r >
     MAX_BANDED_RADIUS, an offset counted within the radius (bin >= 0)

@@ -30,19 +30,20 @@ def polygon_outline_cells(size_x, polygon_cells):
     n_vertices = polygon_cells.shape[0]
     if n_vertices == 0:
         return np.zeros((0, 2), dtype=np.int64)
+    no_limit = np.int64(UINT_MAX)
     total = 0
     for i in range(n_vertices):
         j = i + 1 if i + 1 < n_vertices else 0
         total += line_cell_count(polygon_cells[i, 0], polygon_cells[i, 1],
-                                 polygon_cells[j, 0], polygon_cells[j, 1], UINT_MAX)
+                                 polygon_cells[j, 0], polygon_cells[j, 1], no_limit)
     offsets = np.empty(total, dtype=np.int64)
-    n = 0
+    n = np.int64(0)
     for i in range(n_vertices - 1):
         n = raytrace_line_cells(size_x, polygon_cells[i, 0], polygon_cells[i, 1],
-                                polygon_cells[i + 1, 0], polygon_cells[i + 1, 1], UINT_MAX, offsets, n)
+                                polygon_cells[i + 1, 0], polygon_cells[i + 1, 1], no_limit, offsets, n)
     last = n_vertices - 1
     n = raytrace_line_cells(size_x, polygon_cells[last, 0], polygon_cells[last, 1],
-                            polygon_cells[0, 0], polygon_cells[0, 1], UINT_MAX, offsets, n)
+                            polygon_cells[0, 0], polygon_cells[0, 1], no_limit, offsets, n)
     cells = np.empty((n, 2), dtype=np.int64)
     width = np.int64(size_x)
     for k in range(n):

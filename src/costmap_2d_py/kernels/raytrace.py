@@ -26,6 +26,9 @@ import numba
 import numpy as np
 
 UINT_MAX = 4294967295
+# A module constant passed to another kernel is typed as its literal value,
+# and each literal signature is one more compile at a cold start: callers
+# pass np.int64(UINT_MAX) (and np.int64 of other constants) instead.
 _MASK32 = 0xFFFFFFFF
 _TWO_POW_31 = 2147483648
 _TWO_POW_32 = 4294967296
@@ -92,7 +95,7 @@ def _line_setup_scaled(size_x, x0, y0, dx, dy, max_length, dist):
 @numba.njit(cache=True, nogil=True)
 def line_cell_count(x0, y0, x1, y1, max_length):
     """How many cells the ray visits (end + 1); independent of the grid width."""
-    _, _, _, _, _, _, end = line_setup(1, x0, y0, x1, y1, max_length)
+    _, _, _, _, _, _, end = line_setup(np.int64(1), x0, y0, x1, y1, max_length)
     return end + 1
 
 
@@ -176,5 +179,5 @@ def raytrace_lines_set(flat_map, size_x, x0, y0, x1s, y1s, max_length, value):
 def raytrace_line(size_x, x0, y0, x1, y1, max_length):
     """The flat indices the ray visits, as a new int64 array."""
     out = np.empty(line_cell_count(x0, y0, x1, y1, max_length), dtype=np.int64)
-    raytrace_line_cells(size_x, x0, y0, x1, y1, max_length, out, 0)
+    raytrace_line_cells(size_x, x0, y0, x1, y1, max_length, out, np.int64(0))
     return out

@@ -78,6 +78,24 @@ _INITIAL_POOL_CHUNKS = 64
 _POOL_KEEP_BYTES = 16 << 20
 
 
+def build_bin_table(distances, cell_radius):
+    """Number the distinct distances <= cell_radius in increasing order.
+
+    distances: the (r+2, r+2) float64 table of kernels.build_distance_table.
+    Returns (bin_table, bin_distances): bin_table int32 of the same shape,
+    the bin of each (|dx|, |dy|), or -1 beyond the radius (the reference
+    does not enqueue those); bin_distances float64 (n_bins,), sorted, with
+    bin_distances[0] == 0.0. Distances are equal only when the doubles are,
+    as the reference's std::map keys. Plain numpy: the table is built once
+    per radius, and numba's sort would add seconds to a cold start.
+    """
+    inside = distances <= float(cell_radius)
+    bin_distances = np.unique(distances[inside])
+    bin_table = np.full(distances.shape, -1, dtype=np.int32)
+    bin_table[inside] = np.searchsorted(bin_distances, distances[inside])
+    return bin_table, bin_distances
+
+
 class InflationLayer(Layer):
     """costmap_2d::InflationLayer.
 
@@ -228,7 +246,7 @@ class InflationLayer(Layer):
             return
         if r != self.cached_cell_inflation_radius or self.cached_distances is None:
             self.cached_distances = kernels.build_distance_table(r)
-            self._bin_table, bin_distances = kernels.build_bin_table(self.cached_distances, r)
+            self._bin_table, bin_distances = build_bin_table(self.cached_distances, r)
             self._n_bins = int(bin_distances.size)
             self.cached_cell_inflation_radius = r
         self.cached_costs = kernels.build_cost_table(
