@@ -1,5 +1,8 @@
 """Unit tests of the node's command line (costmap_2d_py.ros.node), without a ROS master."""
 
+import subprocess
+import sys
+
 import pytest
 
 from costmap_2d_py.ros import node
@@ -42,3 +45,41 @@ def test_main_parses_only_its_own_arguments(capsys):
         node.main(["node", "scan:=/base_scan", "--no-such-option"])
     assert info.value.code == 2
     assert "--no-such-option" in capsys.readouterr().err
+
+
+_WITHOUT_SCIPY = r"""
+import sys
+from costmap_2d_py.ros import node
+node.import_numba_without_scipy()
+assert "numba" in sys.modules and "numba.np.arraymath" in sys.modules
+assert "scipy" not in sys.modules
+from costmap_2d_py.kernels import inflation
+assert inflation.build_distance_table(3)[3, 4] == 5.0  # numba's CPU target is up
+assert not [m for m in sys.modules if m.split(".")[0] == "scipy"], "a kernel imported scipy"
+import numba
+import numpy as np
+import scipy.linalg  # importable again, for whoever wants it
+@numba.njit
+def dot(a, b):
+    return np.dot(a, b)
+assert dot(np.ones(3), np.full(3, 2.0)) == 6.0  # numba's BLAS path finds it now
+print("ok")
+"""
+
+_SCIPY_FIRST = r"""
+import sys
+import scipy
+from costmap_2d_py.ros import node
+node.import_numba_without_scipy()
+assert sys.modules["scipy"] is scipy
+print("ok")
+"""
+
+
+@pytest.mark.parametrize("code", [_WITHOUT_SCIPY, _SCIPY_FIRST], ids=["fresh", "scipy-already-imported"])
+def test_numba_starts_without_scipy_which_stays_importable(code):
+    """The node imports numba while SciPy is blocked (9-10 MB less resident
+    memory); SciPy, and numba's use of it, work afterwards."""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "ok"

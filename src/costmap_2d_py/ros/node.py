@@ -76,11 +76,34 @@ def own_arguments(argv):
     return rospy.myargv(argv)
 
 
+def import_numba_without_scipy():
+    """Import numba, and its numpy registry, while SciPy cannot be imported.
+
+    numba imports SciPy when it starts (a version check, and a probe of
+    scipy.linalg's BLAS when its numpy implementations load): about 130
+    modules and 9-10 MB of the node's resident memory, for linear algebra
+    that no costmap kernel uses. The node's process is ours, so its numba
+    starts without them; SciPy becomes importable again right after, for any
+    layer that wants it (numba's np.dot and np.linalg import it when a kernel
+    first uses them; only np.convolve / np.correlate keep their plain loop
+    instead of BLAS in this process). Does nothing when numba or SciPy is
+    already imported.
+    """
+    if "numba" in sys.modules or "scipy" in sys.modules:
+        return
+    sys.modules["scipy"] = None  # `import scipy` raises ImportError
+    try:
+        import numba.np.arraymath  # noqa: F401  (numba's BLAS probe runs at its import)
+    finally:
+        del sys.modules["scipy"]
+
+
 def main(argv=None):
     argv = list(sys.argv if argv is None else argv)
     # rospy's own arguments (remappings) are not ours to parse.
     args = build_parser().parse_args(own_arguments(argv)[1:])
 
+    import_numba_without_scipy()
     import rospy
 
     from .costmap_2d_ros import Costmap2DROS
