@@ -370,8 +370,9 @@ def test_malformed_package_xml_falls_back_to_rospack(tmp_path, monkeypatch):
     monkeypatch.setattr(plugin_loader, "rospack_plugins", fake_rospack)
     log = Recorder()
     loader = ClassLoader(ros_paths=[str(tmp_path)], log=log)
-    assert asked == [("costmap_2d_py", "plugin", [str(tmp_path)])]
+    assert asked == []  # other packages are looked for when first needed
     assert loader.get_declared_classes() == sorted(OWN_NAMES + ["example_layer_pkg::MarkerLayer"])
+    assert asked == [("costmap_2d_py", "plugin", [str(tmp_path)])]
     assert len(log.lines) == 1 and log.lines[0].startswith("rospkg cannot list the ROS packages (ParseError")
 
 
@@ -396,3 +397,32 @@ def test_fallback_to_the_rospack_tool(tmp_path, monkeypatch, example_on_path):
     loader = ClassLoader()
     assert loader.get_declared_classes() == sorted(OWN_NAMES + ["example_layer_pkg::MarkerLayer"])
     assert loader.load_class("example_layer_pkg::MarkerLayer").__name__ == "MarkerLayer"
+
+
+def test_other_packages_are_looked_for_only_when_a_name_is_not_known(tmp_path, monkeypatch, example_on_path):
+    """An own type loads without the crawl; an unknown one, or the whole
+    list, crawls once; the names resolve as with an eager crawl."""
+    monkeypatch.setenv("ROS_HOME", str(tmp_path))
+    monkeypatch.setenv("ROS_PACKAGE_PATH", REPO + os.pathsep + EXAMPLE_PKG)
+    crawls = []
+    real = plugin_loader.find_exporters
+
+    def counting(*args, **kwargs):
+        crawls.append(args)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(plugin_loader, "find_exporters", counting)
+    loader = ClassLoader()
+    assert loader.load_class("costmap_2d::InflationLayer").__name__ == "InflationLayer"
+    assert loader.get_class_type("costmap_2d::ObstacleLayer") == "costmap_2d_py.layers.obstacle_layer.ObstacleLayer"
+    assert crawls == []
+    assert loader.load_class("example_layer_pkg::MarkerLayer").__name__ == "MarkerLayer"
+    assert len(crawls) == 1
+    assert loader.get_declared_classes() == sorted(OWN_NAMES + ["example_layer_pkg::MarkerLayer"])
+    with pytest.raises(plugin_loader.PluginError, match="Declared types are"):
+        loader.load_class("nobody::Layer")
+    assert len(crawls) == 1
+    eager = ClassLoader()
+    eager.refresh_declared_classes()
+    assert eager.get_declared_classes() == loader.get_declared_classes()
+    assert all(eager.get_class_type(n) == loader.get_class_type(n) for n in eager.get_declared_classes())

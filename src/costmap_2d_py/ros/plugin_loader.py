@@ -17,6 +17,15 @@ base_class_type="costmap_2d_py::Layer">. Only classes declared there can be
 loaded: a lookup name is resolved to its declared `type`, that one module is
 imported and the class must derive from costmap_2d_py.layer.Layer. Nothing is
 ever imported from a free-form parameter string.
+
+Other packages are looked for when first needed, not when the loader is
+made: a type declared in this package's own manifest (or a hand-given one)
+loads without the crawl, which reads every package.xml on the ROS path
+(0.1-0.15 s of a node's start-up). The crawl runs the first time a name is
+not known yet, or the whole list is asked for (get_declared_classes, an
+unknown type's error); its result is the same either way, since this
+package's own declarations are read first and the first declaration of a
+name wins.
 """
 
 import importlib
@@ -237,7 +246,8 @@ class ClassLoader:
         self._classes = {}
         self._loaded = {}
         self.manifests = []
-        self.refresh_declared_classes()
+        self._discovered = False
+        self._read_manifests(discover=False)
 
     def _warn(self, text):
         if self._log is not None:
@@ -267,12 +277,22 @@ class ClassLoader:
             return found
 
     def refresh_declared_classes(self):
-        """Read every manifest again (pluginlib's refreshDeclaredClasses)."""
+        """Read every manifest again, other packages' included (pluginlib's
+        refreshDeclaredClasses)."""
+        self._read_manifests(discover=True)
+
+    def _discover(self):
+        """Look for other packages' manifests, once (see the module's notes)."""
+        if not self._discovered:
+            self.refresh_declared_classes()
+
+    def _read_manifests(self, discover):
         sources = []
         own = own_manifest_path() if self.package == BASE_PACKAGE else None
         if own is not None:
             sources.append((BASE_PACKAGE, own, False))
-        sources.extend((pkg, path, False) for pkg, path in self._discovered_manifests())
+        if discover:
+            sources.extend((pkg, path, False) for pkg, path in self._discovered_manifests())
         sources.extend((None, path, True) for path in self.extra_manifests)
 
         classes, seen, manifests = {}, set(), []
@@ -301,14 +321,19 @@ class ClassLoader:
         self._classes = classes
         self.manifests = manifests
         self._loaded = {}
+        self._discovered = discover or not self.use_ros
 
     # -- what is declared ----------------------------------------------------
     def get_declared_classes(self):
         """Every lookup name known, sorted."""
+        self._discover()
         return sorted(self._classes)
 
     def _description(self, lookup_name):
         desc = self._classes.get(lookup_name)
+        if desc is None and not self._discovered:
+            self._discover()
+            desc = self._classes.get(lookup_name)
         if desc is None:
             raise PluginError(
                 "According to the loaded plugin descriptions the class %s with base class type %s does not "
