@@ -21,8 +21,10 @@ import math
 import threading
 import time
 import unittest
+from xmlrpc.client import ServerProxy
 
 import numpy as np
+import rosgraph
 import rospy
 import rostest
 import tf2_ros
@@ -193,6 +195,25 @@ class RollingSimTimeTest(unittest.TestCase):
         self.assertTrue(self.wait(warned, 20.0), "no warning %r on /rosout" % text)
         time.sleep(0.5)
         self.assertIsNone(self.footprint_at(t_ns), "a footprint was published without a valid pose")
+
+        # The node publishes PolygonStamped and subscribes Polygon on one
+        # footprint name. roscpp refuses that connection; the node closes it
+        # on its first message, so its own footprints stop crossing a socket
+        # back to it: on that topic it keeps only this node as a subscriber.
+        node = ServerProxy(rosgraph.Master(rospy.get_name()).lookupNode("/costmap_node"))
+
+        def footprint_peers():
+            code, _, bus = node.getBusInfo(rospy.get_name())
+            self.assertEqual(code, 1)
+            return sorted((entry[1], entry[2]) for entry in bus if entry[4] == NS + "/footprint")
+
+        peers = footprint_peers()
+        for _ in range(50):
+            if peers == [(rospy.get_name(), "o")]:
+                break
+            time.sleep(0.2)
+            peers = footprint_peers()
+        self.assertEqual(peers, [(rospy.get_name(), "o")], "the node's connections on its footprint topic")
 
     def published_since(self, t_ns):
         with self.lock:

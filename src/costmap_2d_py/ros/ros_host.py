@@ -181,7 +181,11 @@ class _RosSubscription:
         header = getattr(raw, "_connection_header", None) or {}
         if header.get("type") != self.type_name or header.get("md5sum") not in (self.msg_class._md5sum, "*"):
             # Our own publisher of the other type (or anybody else's): the
-            # reference never sees these either.
+            # reference never sees these either, as roscpp refuses such a
+            # connection at its handshake. rospy's AnyMsg subscriber cannot,
+            # so the first message closes it (else our own PolygonStamped
+            # footprint would cross a socket to us every cycle to be dropped).
+            self._close_unwanted_connection(header)
             return
         msg = self.msg_class()
         if self.type_name in NUMPY_TYPES:
@@ -191,6 +195,25 @@ class _RosSubscription:
         else:
             msg.deserialize(raw._buff)
         self.callback(msg)
+
+    def _close_unwanted_connection(self, header):
+        """Close the connection that brought `header`, if no callback of this
+        topic in the process wants its type (rospy delivers a topic's
+        messages to every subscriber of it here). rospy does not reconnect a
+        closed connection until the master next updates the topic's
+        publishers."""
+        impl = getattr(self._sub, "impl", None)
+        if impl is None:
+            return
+        carried = header.get("type")
+        for callback, _ in list(impl.callbacks or ()):
+            owner = getattr(callback, "__self__", None)
+            if not isinstance(owner, _RosSubscription) or owner.type_name == carried:
+                return
+        for connection in list(impl.connections):
+            if getattr(connection, "header", None) is header:
+                connection.close()
+                return
 
     def unregister(self):
         self._closed = True
