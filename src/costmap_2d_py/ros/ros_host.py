@@ -47,6 +47,7 @@ import threading
 import genpy
 import rosgraph
 import rospy
+import rospy.impl.simtime
 import tf2_ros
 from geometry_msgs.msg import TransformStamped
 from roslib.message import get_message_class, get_service_class
@@ -55,7 +56,7 @@ from rospy.numpy_msg import numpy_msg
 from .. import host as host_mod
 from ..host import Host, join_name
 from ..sensor_data import WIRE_DECODERS, SensorDataError, stamp_to_sec
-from . import conversions, direct_publish
+from . import conversions, direct_publish, lean_receive
 
 _MISSING = host_mod._MISSING
 
@@ -152,6 +153,7 @@ class _RosSubscription:
             self._sub = rospy.Subscriber(self.topic, rospy.AnyMsg, self._deliver_any, queue_size=self.queue_size)
         else:
             self._sub = rospy.Subscriber(self.topic, self.msg_class, self.callback, queue_size=self.queue_size)
+        lean_receive.install(self._sub.impl)
         if old is not None:
             old.unregister()
 
@@ -279,6 +281,8 @@ class WireTransformListener:
         self._scratch = {False: (threading.Lock(), TransformStamped()), True: (threading.Lock(), TransformStamped())}
         self.tf_sub = rospy.Subscriber("/tf", rospy.AnyMsg, self._on_tf, queue_size=None)
         self.tf_static_sub = rospy.Subscriber("/tf_static", rospy.AnyMsg, self._on_tf_static, queue_size=None)
+        lean_receive.install(self.tf_sub.impl)
+        lean_receive.install(self.tf_static_sub.impl)
 
     def unregister(self):
         self.tf_sub.unregister()
@@ -413,6 +417,10 @@ class RosHost(Host):
         if _shared is None:
             _shared = _Shared(tf_buffer, cache_time_s)
             _shared.throttle = host_mod.ThrottledLogger(self.now)
+            # rospy's own /clock subscription (simulated time) wakes once a tick too
+            clock_sub = getattr(rospy.impl.simtime, "_clock_sub", None)
+            if clock_sub is not None:
+                lean_receive.install(clock_sub.impl)
         self._shared = _shared
 
     def child(self, name):

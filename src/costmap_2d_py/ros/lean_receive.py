@@ -1,0 +1,150 @@
+"""Receiving a subscribed connection's messages with less Python per wake.
+
+Each connection rospy subscribes to has its own thread running
+TCPROSTransport.receive_loop, which calls receive_once() for every wake:
+that sets the socket blocking again, receives up to 64 KB as a new bytes
+object, writes it into a BytesIO, seeks and reads each message back out of
+it (another copy), truncates or rebuilds the BytesIO, and checks for
+shutdown at each step. On the costmap node a tick brings 13 messages in
+about six wakes (tf in bursts, two scans, the clock), and in this sort of
+VM the first pass through that code after a wake is what costs: the same
+lookups done again right away run three times faster.
+
+receive_once() below gives receive_loop the same list of messages for the
+same bytes: every complete message in the buffer, all but the newest
+queue_size dropped when the subscription has one, each deserialized by the
+subscription's class and given the connection's header; the connection's
+statistics and latched message kept as rospy keeps them. It reads with
+recv_into into one buffer per connection (started from what the handshake
+left over, grown for a large message and shrunk again after it) and hands
+receive_loop rospy's own exceptions, so its error handling (reconnect,
+close, logs) is unchanged.
+
+install(impl) puts it on every connection of a rospy _SubscriberImpl, the
+ones it has and the ones it will get. The connection's thread picks it up
+at its next call.
+"""
+
+import socket
+import struct
+
+import rospy
+from genpy import DeserializationError
+from rospy.exceptions import TransportException, TransportTerminated
+
+_LENGTH = struct.Struct("<I")
+# rospy's receive size; the buffer returns to it after a larger message.
+_BUFFER_BYTES = 65536
+_SHRINK_ABOVE_BYTES = 1 << 20
+
+
+class _Reader:
+    """receive_once for one connection: the buffer and what is in it."""
+
+    def __init__(self, connection):
+        self.connection = connection
+        self.sock = None
+        self.buffer = bytearray(_BUFFER_BYTES)
+        self.held = 0
+
+    def _start(self, sock):
+        # the handshake read ahead into rospy's buffer: those bytes come first
+        read_buff = self.connection.read_buff
+        leftover = read_buff.getvalue()[:read_buff.tell()] if read_buff is not None else b""
+        if len(leftover) > len(self.buffer):
+            self.buffer = bytearray(len(leftover))
+        self.buffer[:len(leftover)] = leftover
+        self.held = len(leftover)
+        sock.setblocking(True)
+        self.sock = sock
+
+    def _take_messages(self):
+        """The complete messages at the front of the buffer, removed from it."""
+        buffer, held = self.buffer, self.held
+        bodies = []
+        start = 0
+        while held - start >= 4:
+            (size,) = _LENGTH.unpack_from(buffer, start)
+            end = start + 4 + size
+            if end > held:
+                if end - start > len(buffer):
+                    # a message larger than the buffer: room for all of it
+                    grown = bytearray(end - start)
+                    grown[:held - start] = buffer[start:held]
+                    self.buffer, self.held = grown, held - start
+                    return bodies
+                break
+            bodies.append(bytes(buffer[start + 4:end]))
+            start = end
+        if start:
+            rest = held - start
+            if rest == 0 and len(buffer) > _SHRINK_ABOVE_BYTES:
+                self.buffer = bytearray(_BUFFER_BYTES)
+            elif rest:
+                buffer[:rest] = buffer[start:held]
+            self.held = rest
+        return bodies
+
+    def receive_once(self):
+        connection = self.connection
+        sock = connection.socket
+        if sock is None:
+            raise TransportException("connection not initialized")
+        if sock is not self.sock:
+            self._start(sock)
+        protocol = connection.protocol
+        messages = []
+        try:
+            while not messages and not connection.done and not rospy.is_shutdown():
+                bodies = self._take_messages()
+                if not bodies:
+                    with memoryview(self.buffer) as view:
+                        received = sock.recv_into(view[self.held:])
+                    if not received:
+                        raise TransportTerminated("unable to receive data from sender, check sender's logs for details")
+                    connection.stat_bytes += received
+                    self.held += received
+                    continue
+                if protocol.queue_size is not None:
+                    bodies = bodies[-protocol.queue_size:]
+                data_class = protocol.recv_data_class
+                messages = [data_class().deserialize(body) for body in bodies]
+        except TransportTerminated:
+            raise
+        except socket.error as error:
+            raise TransportTerminated("unable to receive data from sender (%s)" % error) from None
+        except DeserializationError as error:
+            raise TransportException("receive_once[%s]: DeserializationError %s" % (connection.name, error)) from None
+        except Exception as error:  # rospy's receive_once turns anything else into this too
+            raise TransportException("receive_once[%s]: unexpected error %s" % (connection.name, error)) from None
+        connection.stat_num_msg += len(messages)
+        header = connection.header
+        for message in messages:
+            message._connection_header = header
+        if connection.is_latched and messages:
+            connection.latch = messages[-1]
+        return messages
+
+
+def _lean(connection):
+    if getattr(connection, "_lean_reader", None) is None:
+        reader = _Reader(connection)
+        connection._lean_reader = reader
+        connection.receive_once = reader.receive_once  # receive_loop calls self.receive_once()
+    return connection
+
+
+def install(impl):
+    """The rospy _SubscriberImpl `impl` receives on its connections, present
+    and future, with _Reader.receive_once; once per impl."""
+    if getattr(impl, "_lean_receive", False):
+        return
+    impl._lean_receive = True
+    add_connection = impl.add_connection
+
+    def add_lean_connection(connection):
+        return add_connection(_lean(connection))
+
+    impl.add_connection = add_lean_connection
+    for connection in list(impl.connections):
+        _lean(connection)
