@@ -110,7 +110,8 @@ def main(argv=None):
     from .ros_host import RosHost
 
     rospy.init_node(NODE_NAME, argv=argv)
-    host = RosHost()
+    # every subscription of this process is a costmap's, made before the first publication
+    host = RosHost(close_unwanted_connections=True)
     try:
         names = costmap_names(host, args.costmaps)
     except ValueError as exc:

@@ -99,8 +99,9 @@ def message_class(type_name, numpy=None):
 class _Shared:
     """What every host made from one root shares."""
 
-    def __init__(self, tf_buffer, cache_time_s):
+    def __init__(self, tf_buffer, cache_time_s, close_unwanted=False):
         self.lock = threading.RLock()
+        self.close_unwanted = close_unwanted
         self.tf_buffer = tf_buffer
         self.tf_listener = None
         # A buffer handed in is fed by its owner (their listener, or
@@ -184,10 +185,12 @@ class _RosSubscription:
         if header.get("type") != self.type_name or header.get("md5sum") not in (self.msg_class._md5sum, "*"):
             # Our own publisher of the other type (or anybody else's): the
             # reference never sees these either, as roscpp refuses such a
-            # connection at its handshake. rospy's AnyMsg subscriber cannot,
-            # so the first message closes it (else our own PolygonStamped
-            # footprint would cross a socket to us every cycle to be dropped).
-            self._close_unwanted_connection(header)
+            # connection at its handshake. rospy's AnyMsg subscriber cannot;
+            # in the node's process the first message closes it (else our
+            # own PolygonStamped footprint would cross a socket to us every
+            # cycle to be dropped).
+            if self._shared.close_unwanted:
+                self._close_unwanted_connection(header)
             return
         msg = self.msg_class()
         if self.type_name in NUMPY_TYPES:
@@ -203,7 +206,10 @@ class _RosSubscription:
         topic in the process wants its type (rospy delivers a topic's
         messages to every subscriber of it here). rospy does not reconnect a
         closed connection until the master next updates the topic's
-        publishers."""
+        publishers, so a subscriber made later in the process would not get
+        that publisher's messages: only the node's own process, where the
+        costmaps' subscriptions are all made before anything is published,
+        does this (RosHost(close_unwanted_connections=True))."""
         impl = getattr(self._sub, "impl", None)
         if impl is None:
             return
@@ -408,14 +414,19 @@ class RosHost(Host):
         TransformListener, or set_transform); default: one made on first
         use, with a TransformListener and a cache of `cache_time_s`. Either
         way every child shares it.
+    close_unwanted_connections: a subscription that shares its name with a
+        publication of another type closes such a connection on its first
+        message, as roscpp refuses it (the node sets this; see
+        _RosSubscription._close_unwanted_connection).
     """
 
     live = True
 
-    def __init__(self, namespace=None, tf_buffer=None, cache_time_s=10.0, _shared=None):
+    def __init__(self, namespace=None, tf_buffer=None, cache_time_s=10.0, close_unwanted_connections=False,
+                 _shared=None):
         super().__init__(rospy.get_name() if namespace is None else namespace)
         if _shared is None:
-            _shared = _Shared(tf_buffer, cache_time_s)
+            _shared = _Shared(tf_buffer, cache_time_s, close_unwanted_connections)
             _shared.throttle = host_mod.ThrottledLogger(self.now)
             # rospy's own /clock subscription (simulated time) wakes once a tick too
             clock_sub = getattr(rospy.impl.simtime, "_clock_sub", None)
