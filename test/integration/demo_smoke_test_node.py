@@ -165,7 +165,11 @@ class DemoSmoke(unittest.TestCase):
         with self.lock:
             # a subscriber that connects while the costmap is still being built gets its empty
             # 0 x 0 grid, as from costmap_2d (onNewSubscription before the first resize)
-            grids = [g for g in self.local_grids if g.info.width or g.info.height]
+            # and only the grids of the 8 s watched here: the one sent when this node subscribed
+            # can go out in the middle of one of the first cycles, which load the kernels and
+            # may take a third of a second (one cycle's motion is then more than the bound below)
+            grids = [g for g in self.local_grids
+                     if (g.info.width or g.info.height) and g.header.stamp.to_sec() >= start]
             footprints = list(self.footprints["local_costmap"])
         self.assertGreater(len(grids), 5)
         stamps = [f.header.stamp for f in footprints]
