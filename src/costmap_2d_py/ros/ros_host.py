@@ -149,12 +149,13 @@ class _RosSubscription:
         old = self._sub
         self.filtered = filtered or self._decode is not None  # a raw subscription filters by type itself
         if self._decode is not None:
-            self._sub = rospy.Subscriber(self.topic, rospy.AnyMsg, self._deliver_wire, queue_size=self.queue_size)
+            sub = rospy.Subscriber(self.topic, rospy.AnyMsg, self._deliver_wire, queue_size=self.queue_size)
         elif filtered:
-            self._sub = rospy.Subscriber(self.topic, rospy.AnyMsg, self._deliver_any, queue_size=self.queue_size)
+            sub = rospy.Subscriber(self.topic, rospy.AnyMsg, self._deliver_any, queue_size=self.queue_size)
         else:
-            self._sub = rospy.Subscriber(self.topic, self.msg_class, self.callback, queue_size=self.queue_size)
-        lean_receive.install(self._sub.impl)
+            sub = rospy.Subscriber(self.topic, self.msg_class, self.callback, queue_size=self.queue_size)
+        lean_receive.install(sub.impl)
+        self._sub = sub
         if old is not None:
             old.unregister()
 
