@@ -148,3 +148,51 @@ def test_a_truncated_message_raises_after_feeding_the_whole_transforms_before_it
     with pytest.raises((IndexError, struct.error)):
         set_transforms_from_bytes(lambda ts, who: fed.append(ts.child_frame_id), raw[:-30], "pub", TransformStamped())
     assert fed == ["base_link", "base_link"]
+
+
+class _FakeSubscriber:
+    """rospy.Subscriber's part that _RosSubscription uses; a construction
+    can be held until the test lets it finish."""
+
+    made = []
+    hold = None  # a threading.Event the next construction waits for
+
+    def __init__(self, topic, data_class, callback, queue_size=None):
+        self.impl = type("Impl", (), {"connections": [], "add_connection": None, "callbacks": []})()
+        self.unregistered = False
+        hold, _FakeSubscriber.hold = _FakeSubscriber.hold, None
+        if hold is not None:
+            _FakeSubscriber.entered.set()
+            hold.wait(10.0)
+        _FakeSubscriber.made.append(self)
+
+    def unregister(self):
+        self.unregistered = True
+
+
+def test_unregister_during_a_reopen_unregisters_the_new_subscriber(monkeypatch):
+    """advertise() reopens a subscription as a filtering one (another
+    thread); an unregister() while that new rospy.Subscriber is being made
+    must not leave it registered."""
+    from costmap_2d_py.ros import ros_host
+
+    monkeypatch.setattr(rospy, "Subscriber", _FakeSubscriber)
+    _FakeSubscriber.made = []
+    shared = ros_host._Shared(None, 10.0)
+    sub = ros_host._RosSubscription(shared, "/footprint", "geometry_msgs/Polygon", lambda msg: None, 1)
+    sub.open(filtered=False)
+    release = threading.Event()
+    _FakeSubscriber.hold, _FakeSubscriber.entered = release, threading.Event()
+    reopen = threading.Thread(target=sub.open, args=(True,))
+    reopen.start()
+    assert _FakeSubscriber.entered.wait(10.0)
+    closer = threading.Thread(target=sub.unregister)
+    closer.start()
+    closer.join(0.3)  # it waits for the reopen (without the lock it is done by now)
+    release.set()
+    reopen.join(10.0)
+    closer.join(10.0)
+    assert len(_FakeSubscriber.made) == 2
+    assert all(made.unregistered for made in _FakeSubscriber.made)
+    sub.open(filtered=True)  # after unregister(): makes nothing
+    assert len(_FakeSubscriber.made) == 2

@@ -130,7 +130,12 @@ class RosNow(float):
 
 class _RosSubscription:
     """A subscription handle (unregister()); may swap its rospy.Subscriber
-    for a type-filtering one when a clashing publisher appears."""
+    for a type-filtering one when a clashing publisher appears.
+
+    open() (a subscribe, or an advertise in another thread) and unregister()
+    take the handle's own lock, never while holding _Shared.lock: an
+    unregister() that comes while open() makes the new rospy.Subscriber
+    unregisters that one, and an open() after unregister() makes none."""
 
     def __init__(self, shared, topic, type_name, callback, queue_size, host=None):
         self._shared = shared
@@ -144,18 +149,22 @@ class _RosSubscription:
         self.filtered = False
         self._sub = None
         self._closed = False
+        self._lock = threading.Lock()
 
     def open(self, filtered):
-        old = self._sub
-        self.filtered = filtered or self._decode is not None  # a raw subscription filters by type itself
-        if self._decode is not None:
-            sub = rospy.Subscriber(self.topic, rospy.AnyMsg, self._deliver_wire, queue_size=self.queue_size)
-        elif filtered:
-            sub = rospy.Subscriber(self.topic, rospy.AnyMsg, self._deliver_any, queue_size=self.queue_size)
-        else:
-            sub = rospy.Subscriber(self.topic, self.msg_class, self.callback, queue_size=self.queue_size)
-        lean_receive.install(sub.impl)
-        self._sub = sub
+        with self._lock:
+            if self._closed:
+                return
+            old = self._sub
+            self.filtered = filtered or self._decode is not None  # a raw subscription filters by type itself
+            if self._decode is not None:
+                sub = rospy.Subscriber(self.topic, rospy.AnyMsg, self._deliver_wire, queue_size=self.queue_size)
+            elif filtered:
+                sub = rospy.Subscriber(self.topic, rospy.AnyMsg, self._deliver_any, queue_size=self.queue_size)
+            else:
+                sub = rospy.Subscriber(self.topic, self.msg_class, self.callback, queue_size=self.queue_size)
+            lean_receive.install(sub.impl)
+            self._sub = sub
         if old is not None:
             old.unregister()
 
@@ -225,14 +234,15 @@ class _RosSubscription:
                 return
 
     def unregister(self):
-        self._closed = True
+        with self._lock:
+            self._closed = True
+            sub, self._sub = self._sub, None
         with self._shared.lock:
             subs = self._shared.subscriptions.get(self.topic, [])
             if self in subs:
                 subs.remove(self)
-        if self._sub is not None:
-            self._sub.unregister()
-            self._sub = None
+        if sub is not None:
+            sub.unregister()
 
 
 _U32 = struct.Struct("<I")
