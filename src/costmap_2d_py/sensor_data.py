@@ -235,7 +235,6 @@ def _projection_scalars(scan):
 
 
 _BEAM_DIRECTIONS = {}
-_BEAM_DIRECTIONS_KEPT = 32
 
 
 def beam_directions(angle_min, angle_increment, count):
@@ -248,9 +247,7 @@ def beam_directions(angle_min, angle_increment, count):
         cos_a.flags.writeable = False
         sin_a.flags.writeable = False
         found = (cos_a, sin_a)
-        if len(_BEAM_DIRECTIONS) >= _BEAM_DIRECTIONS_KEPT:
-            _BEAM_DIRECTIONS.clear()
-        _BEAM_DIRECTIONS[key] = found
+        _remember(_BEAM_DIRECTIONS, key, found)
     return found
 
 
