@@ -597,4 +597,8 @@ def test_set_convex_polygon_cost_is_the_fill_of_the_vertices_cells_and_writes_no
     # a vertex just off the grid: nothing is written
     costmap = Costmap2D(10, 10, 1.0, 0.0, 0.0, default_value=0)
     assert not costmap.set_convex_polygon_cost([(1.0, 1.0), (5.0, 1.0), (5.0, 10.0)], 254)
+    # a vertex that is not a number is off every grid
+    for bad in (float("nan"), float("inf"), -float("inf")):
+        assert not costmap.set_convex_polygon_cost([(1.0, 1.0), (5.0, 1.0), (5.0, bad)], 254)
+        assert not costmap.set_convex_polygon_cost([(bad, 1.0), (5.0, 1.0), (5.0, 5.0)], 254)
     assert not costmap.costmap.any()

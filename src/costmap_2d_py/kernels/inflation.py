@@ -114,14 +114,18 @@ def _grow_pool(entries, chunk_next, chunk_count, free_stack, free_top):
     (entries, chunk_next, chunk_count, free_stack, free_top)."""
     old = chunk_next.size
     new = 2 * old
+    # element loops, not slice copies: the same machine code, less to compile
     new_entries = np.empty(new * CHUNK_ENTRIES * _ENTRY_WORDS, dtype=np.int32)
-    new_entries[: entries.size] = entries
+    for k in range(entries.size):
+        new_entries[k] = entries[k]
     new_next = np.empty(new, dtype=np.int32)
-    new_next[:old] = chunk_next
     new_count = np.empty(new, dtype=np.int32)
-    new_count[:old] = chunk_count
+    for c in range(old):
+        new_next[c] = chunk_next[c]
+        new_count[c] = chunk_count[c]
     new_free = np.empty(new, dtype=np.int32)
-    new_free[:free_top] = free_stack[:free_top]
+    for k in range(free_top):
+        new_free[k] = free_stack[k]
     for c in range(new - 1, old - 1, -1):
         new_free[free_top] = c
         free_top += 1
@@ -342,9 +346,10 @@ def inflate_reference(
         free_stack[free_top] = c
         free_top += 1
     bin_head = np.empty(n_bins, dtype=np.int32)
-    bin_head[:] = -1
     bin_tail = np.empty(n_bins, dtype=np.int32)
-    bin_tail[:] = -1
+    for b in range(n_bins):
+        bin_head[b] = -1
+        bin_tail[b] = -1
     state = np.zeros(7, dtype=np.int64)
     state[_ST_PHASE] = _PHASE_SEEDS
     state[_ST_J] = min_j
@@ -367,9 +372,9 @@ def inflate_reference(
     x1 = min(size_x, max_i + cell_radius)
     y0 = max(0, min_j - cell_radius)
     y1 = min(size_y, max_j + cell_radius)
-    if x1 > x0:
-        for j in range(y0, y1):
-            seen[j * size_x + x0: j * size_x + x1] = 0
+    for j in range(y0, y1):
+        for k in range(j * size_x + x0, j * size_x + x1):
+            seen[k] = 0
     return entries, chunk_next, chunk_count, free_stack
 
 

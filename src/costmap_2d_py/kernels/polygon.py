@@ -1,8 +1,13 @@
 """Polygon rasterisation in map cells (Costmap2D::polygonOutlineCells / convexFillCells).
 
-Cells are (M, 2) int64 arrays of (mx, my). Outlines are traced with the
-shared Bresenham kernel, one full-length ray per edge, the closing edge
-last, and turned back into cells with the grid width, as the reference does.
+The work is done on flat cell indices (my * size_x + mx, int64), as the
+reference's MarkCell does: outlines are traced with the shared Bresenham
+kernel, one full-length ray per edge, the closing edge last. The public
+cell kernels turn the indices back into (M, 2) int64 arrays of (mx, my)
+with the grid width, as the reference does; the footprint fill writes them
+straight into the grid. (Flat 1D loops are also what keeps these kernels
+quick to compile: the footprint fill compiles in half the time the (M, 2)
+chain took.)
 
 The fill reproduces the reference's column walk, quirks included: the
 outline is sorted by x with a stable sort (the reference's exchange sort
@@ -21,36 +26,115 @@ from costmap_2d_py.kernels.raytrace import UINT_MAX, line_cell_count, raytrace_l
 
 
 @numba.njit(cache=True, nogil=True)
+def outline_offsets(size_x, xs, ys):
+    """Flat indices (my * size_x + mx) of the outline of the polygon whose
+    vertices are the cells (xs[i], ys[i]), 1D int64 arrays of n >= 1: one
+    full-length ray per edge in vertex order, the closing edge last."""
+    n_vertices = xs.shape[0]
+    no_limit = np.int64(UINT_MAX)
+    total = 0
+    for i in range(n_vertices):
+        j = i + 1 if i + 1 < n_vertices else 0
+        total += line_cell_count(xs[i], ys[i], xs[j], ys[j], no_limit)
+    offsets = np.empty(total, dtype=np.int64)
+    n = np.int64(0)
+    for i in range(n_vertices):
+        j = i + 1 if i + 1 < n_vertices else 0
+        n = raytrace_line_cells(size_x, xs[i], ys[i], xs[j], ys[j], no_limit, offsets, n)
+    return offsets
+
+
+@numba.njit(cache=True, nogil=True)
+def convex_fill_offsets(size_x, xs, ys):
+    """Flat indices of the convex fill of the polygon with vertex cells
+    (xs, ys) (1D int64, n >= 3), in the reference's order: the outline
+    sorted by column, then every column's cells from its lowest to its
+    highest row. size_x must be > 0."""
+    outline = outline_offsets(size_x, xs, ys)
+    count = outline.shape[0]
+    width = np.int64(size_x)
+    # the outline's columns; sorted by column with ties kept in outline
+    # order (a stable sort): a counting sort over its few columns
+    column = np.empty(count, dtype=np.int64)
+    low_x = outline[0] - (outline[0] // width) * width
+    high_x = low_x
+    for k in range(count):
+        x = outline[k] - (outline[k] // width) * width
+        column[k] = x
+        if x < low_x:
+            low_x = x
+        elif x > high_x:
+            high_x = x
+    starts = np.zeros(high_x - low_x + 2, dtype=np.int64)
+    for k in range(count):
+        starts[column[k] - low_x + 1] += 1
+    for c in range(1, starts.shape[0]):
+        starts[c] += starts[c - 1]
+    ordered = np.empty(count, dtype=np.int64)
+    for k in range(count):
+        slot = starts[column[k] - low_x]
+        starts[column[k] - low_x] = slot + 1
+        ordered[slot] = outline[k]
+
+    # each column's lowest and highest row, then the cells between
+    column_lo = np.empty(high_x - low_x + 1, dtype=np.int64)
+    column_hi = np.empty(high_x - low_x + 1, dtype=np.int64)
+    used = 0
+    fill = 0
+    i = 0
+    for x in range(low_x, high_x + 1):
+        if i >= count - 1:
+            break
+        y_first = ordered[i] // width
+        y_second = ordered[i + 1] // width
+        lo = min(y_first, y_second)
+        hi = max(y_first, y_second)
+        i += 2
+        while i < count and ordered[i] - (ordered[i] // width) * width == x:
+            y = ordered[i] // width
+            if y < lo:
+                lo = y
+            elif y > hi:
+                hi = y
+            i += 1
+        column_lo[used] = lo
+        column_hi[used] = hi
+        used += 1
+        fill += hi - lo + 1
+    cells = np.empty(count + fill, dtype=np.int64)
+    for k in range(count):
+        cells[k] = ordered[k]
+    n = count
+    for c in range(used):
+        x = low_x + c
+        for y in range(column_lo[c], column_hi[c] + 1):
+            cells[n] = y * width + x
+            n += 1
+    return cells
+
+
+@numba.njit(cache=True, nogil=True)
+def _offsets_to_cells(size_x, offsets):
+    width = np.int64(size_x)
+    cells = np.empty((offsets.shape[0], 2), dtype=np.int64)
+    for k in range(offsets.shape[0]):
+        my = offsets[k] // width
+        cells[k, 0] = offsets[k] - my * width
+        cells[k, 1] = my
+    return cells
+
+
+@numba.njit(cache=True, nogil=True)
 def polygon_outline_cells(size_x, polygon_cells):
     """Cells on the outline of a polygon given in map cells, (N, 2) int64 -> (M, 2) int64.
 
     size_x must be > 0. An empty polygon gives no cells; a single vertex
     gives that cell (the closing ray from it to itself).
     """
-    n_vertices = polygon_cells.shape[0]
-    if n_vertices == 0:
+    if polygon_cells.shape[0] == 0:
         return np.zeros((0, 2), dtype=np.int64)
-    no_limit = np.int64(UINT_MAX)
-    total = 0
-    for i in range(n_vertices):
-        j = i + 1 if i + 1 < n_vertices else 0
-        total += line_cell_count(polygon_cells[i, 0], polygon_cells[i, 1],
-                                 polygon_cells[j, 0], polygon_cells[j, 1], no_limit)
-    offsets = np.empty(total, dtype=np.int64)
-    n = np.int64(0)
-    for i in range(n_vertices - 1):
-        n = raytrace_line_cells(size_x, polygon_cells[i, 0], polygon_cells[i, 1],
-                                polygon_cells[i + 1, 0], polygon_cells[i + 1, 1], no_limit, offsets, n)
-    last = n_vertices - 1
-    n = raytrace_line_cells(size_x, polygon_cells[last, 0], polygon_cells[last, 1],
-                            polygon_cells[0, 0], polygon_cells[0, 1], no_limit, offsets, n)
-    cells = np.empty((n, 2), dtype=np.int64)
-    width = np.int64(size_x)
-    for k in range(n):
-        my = offsets[k] // width
-        cells[k, 0] = offsets[k] - my * width
-        cells[k, 1] = my
-    return cells
+    return _offsets_to_cells(size_x, outline_offsets(size_x, polygon_cells[:, 0].copy(),
+                                                     polygon_cells[:, 1].copy()))
 
 
 @numba.njit(cache=True, nogil=True)
@@ -61,69 +145,8 @@ def convex_fill_cells(size_x, polygon_cells):
     """
     if polygon_cells.shape[0] < 3:
         return np.zeros((0, 2), dtype=np.int64)
-    outline = polygon_outline_cells(size_x, polygon_cells)
-    count = outline.shape[0]
-    # the outline sorted by x, ties kept in outline order (a stable sort):
-    # a counting sort over the outline's few columns
-    low_x = outline[0, 0]
-    high_x = outline[0, 0]
-    for k in range(1, count):
-        if outline[k, 0] < low_x:
-            low_x = outline[k, 0]
-        elif outline[k, 0] > high_x:
-            high_x = outline[k, 0]
-    starts = np.zeros(high_x - low_x + 2, dtype=np.int64)
-    for k in range(count):
-        starts[outline[k, 0] - low_x + 1] += 1
-    for c in range(1, starts.shape[0]):
-        starts[c] += starts[c - 1]
-    ordered = np.empty((count, 2), dtype=np.int64)
-    for k in range(count):
-        slot = starts[outline[k, 0] - low_x]
-        starts[outline[k, 0] - low_x] = slot + 1
-        ordered[slot, 0] = outline[k, 0]
-        ordered[slot, 1] = outline[k, 1]
-
-    min_x = ordered[0, 0]
-    max_x = ordered[count - 1, 0]
-    n_columns = max_x - min_x + 1
-    column_x = np.empty(n_columns, dtype=np.int64)
-    column_lo = np.empty(n_columns, dtype=np.int64)
-    column_hi = np.empty(n_columns, dtype=np.int64)
-    used = 0
-    fill = 0
-    i = 0
-    for x in range(min_x, max_x + 1):
-        if i >= count - 1:
-            break
-        if ordered[i, 1] < ordered[i + 1, 1]:
-            lo = ordered[i, 1]
-            hi = ordered[i + 1, 1]
-        else:
-            lo = ordered[i + 1, 1]
-            hi = ordered[i, 1]
-        i += 2
-        while i < count and ordered[i, 0] == x:
-            if ordered[i, 1] < lo:
-                lo = ordered[i, 1]
-            elif ordered[i, 1] > hi:
-                hi = ordered[i, 1]
-            i += 1
-        column_x[used] = x
-        column_lo[used] = lo
-        column_hi[used] = hi
-        used += 1
-        fill += hi - lo + 1
-
-    cells = np.empty((count + fill, 2), dtype=np.int64)
-    cells[:count, :] = ordered
-    k = count
-    for c in range(used):
-        for y in range(column_lo[c], column_hi[c] + 1):
-            cells[k, 0] = column_x[c]
-            cells[k, 1] = y
-            k += 1
-    return cells
+    return _offsets_to_cells(size_x, convex_fill_offsets(size_x, polygon_cells[:, 0].copy(),
+                                                         polygon_cells[:, 1].copy()))
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -175,24 +198,24 @@ def place_polygon(x, y, cos_th, sin_th, points):
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def fill_convex_polygon(char_map, size_x, size_y, origin_x, origin_y, resolution, points, cost):
     """Costmap2D::setConvexPolygonCost in one pass: every vertex of the
-    (N, 2+) float64 world `points` to its cell (world_to_map_cells), the
-    convex fill of those cells (convex_fill_cells) set to `cost` in the flat
-    uint8 `char_map`. Returns False, writing nothing, when a vertex is off
-    the grid. size_x must be > 0."""
+    (N, 2+) float64 world `points` to its cell (world_to_map_cells' rule),
+    the convex fill of those cells (convex_fill_offsets) set to `cost` in
+    the flat uint8 `char_map`. Returns False, writing nothing, when a vertex
+    is off the grid. size_x must be > 0."""
     n = points.shape[0]
-    mx, my, valid = world_to_map_cells(np.ascontiguousarray(points[:, 0]), np.ascontiguousarray(points[:, 1]),
-                                       origin_x, origin_y, resolution, size_x, size_y)
+    xs = np.empty(n, dtype=np.int64)
+    ys = np.empty(n, dtype=np.int64)
     for i in range(n):
-        if not valid[i]:
+        wx = points[i, 0]
+        wy = points[i, 1]
+        fx = (wx - origin_x) / resolution
+        fy = (wy - origin_y) / resolution
+        if not (wx >= origin_x and wy >= origin_y and fx < size_x and fy < size_y):
             return False
+        xs[i] = np.int64(fx)
+        ys[i] = np.int64(fy)
     if n < 3:
         return True
-    cells = np.empty((n, 2), dtype=np.int64)
-    for i in range(n):
-        cells[i, 0] = mx[i]
-        cells[i, 1] = my[i]
-    filled = convex_fill_cells(size_x, cells)
-    width = np.int64(size_x)
-    for k in range(filled.shape[0]):
-        char_map[filled[k, 1] * width + filled[k, 0]] = cost
+    for offset in convex_fill_offsets(size_x, xs, ys):
+        char_map[offset] = cost
     return True
