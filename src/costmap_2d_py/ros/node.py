@@ -19,7 +19,10 @@ arguments are parsed.
 """
 
 import argparse
+import linecache
 import sys
+
+from costmap_2d_py.kernels import lean_cache
 
 NODE_NAME = "costmap_node"
 DEFAULT_COSTMAPS = ("costmap",)
@@ -104,11 +107,16 @@ def main(argv=None):
     args = build_parser().parse_args(own_arguments(argv)[1:])
 
     import_numba_without_scipy()
+    lean_cache.install()
     import rospy
 
     from .costmap_2d_ros import Costmap2DROS
     from .ros_host import RosHost
 
+    # pyparsing (rospy -> roslib -> catkin_pkg) walks the stack when it is
+    # imported, which leaves its whole source in linecache: half a MB that
+    # nothing here reads again (a traceback fills it back as needed)
+    linecache.clearcache()
     rospy.init_node(NODE_NAME, argv=argv)
     # every subscription of this process is a costmap's, made before the first publication
     host = RosHost(close_unwanted_connections=True)
