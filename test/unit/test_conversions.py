@@ -476,3 +476,33 @@ def test_a_large_grid_is_packed_in_one_buffer_with_the_same_bytes():
     update = publisher.make_occupancy_grid_update("map", 12.5, 0, 0, side, side, data)
     assert bytes(conversions.LIGHT_PACKERS["map_msgs/OccupancyGridUpdate"](4, update)) == _serialized(
         conversions.update_to_message(update), 4)
+
+
+def test_every_packer_frames_its_bytes_after_their_length_as_tcpros_sends_them():
+    import struct
+    from types import SimpleNamespace
+
+    from costmap_2d_py.ros import publisher
+
+    small = (np.arange(7 * 3) % 101).astype(np.int8)
+    large = (np.arange(1100 * 1100) % 101).astype(np.int8)  # over the one-copy threshold
+    xyz32 = np.array([[0.25, 0.2, 0.0], [-0.25, 0.2, 0.0], [0.1234567, -7.5, 0.0]], dtype=np.float32)
+    cases = [
+        ("nav_msgs/OccupancyGrid", publisher.make_occupancy_grid("odom", 3.5, 0.05, 7, 3, -1.0, 2.0, small)),
+        ("nav_msgs/OccupancyGrid", publisher.make_occupancy_grid("map", 3.5, 0.05, 1100, 1100, -1.0, 2.0, large)),
+        ("map_msgs/OccupancyGridUpdate", publisher.make_occupancy_grid_update("map", 3.5, 2, 5, 7, 3, small)),
+        ("map_msgs/OccupancyGridUpdate", publisher.make_occupancy_grid_update("map", 3.5, 0, 0, 1100, 1100, large)),
+        ("geometry_msgs/PolygonStamped", SimpleNamespace(header=SimpleNamespace(seq=0, stamp=1000.2, frame_id="odom"),
+                                                         polygon=SimpleNamespace(points=[], xyz32=xyz32))),
+        ("costmap_2d_py/VoxelGrid", {
+            "header": {"frame_id": "odom", "stamp": 1000.4},
+            "data": (np.arange(600 * 500, dtype=np.uint64) * 2654435761 % 2 ** 32).astype(np.uint32),
+            "origin": {"x": -2.5, "y": 1.25, "z": 0.0}, "resolutions": {"x": 0.05, "y": 0.05, "z": 0.2},
+            "size_x": 600, "size_y": 500, "size_z": 10}),
+    ]
+    assert {type_name for type_name, _ in cases} == set(conversions.LIGHT_PACKERS)
+    for type_name, light in cases:
+        pack = conversions.LIGHT_PACKERS[type_name]
+        plain = bytes(pack(9, light))
+        framed = bytes(pack(9, light, framed=True))
+        assert framed == struct.pack("<I", len(plain)) + plain, type_name

@@ -158,3 +158,64 @@ def test_install_makes_a_rospy_publisher_impl_send_through_direct_connections():
     assert connection.direct_sends == 2
     impl.close()
 
+
+
+class FakePublisherImpl:
+    """The part of rospy's _PublisherImpl that publish_packed uses."""
+
+    def __init__(self, connections):
+        self.publock = threading.RLock()
+        self.closed = False
+        self.connections = connections
+        self.seq = 0
+        self.message_data_sent = 0
+
+
+class RecordingConnection:
+    def __init__(self, fail=None):
+        self.sent = []
+        self.fail = fail
+        self.closed = 0
+        self.endpoint_id = "recording"
+
+    def write_data(self, data):
+        if self.fail is not None:
+            raise self.fail
+        self.sent.append(bytes(data))
+        return True
+
+    def close(self):
+        self.closed += 1
+
+
+def test_publish_packed_numbers_sends_and_counts_as_rospy_publish_does():
+    impl = FakePublisherImpl([])
+    asked = []
+
+    def pack(seq):
+        asked.append(seq)
+        return b"\x03\0\0\0" + bytes([seq, 1, 2])
+
+    # nobody listens: nothing packed, nothing numbered
+    assert direct_publish.publish_packed(impl, pack) is False
+    assert asked == [] and impl.seq == 0
+    good, broken = RecordingConnection(), RecordingConnection(fail=TransportTerminated("gone"))
+    impl.connections = [broken, good]
+    assert direct_publish.publish_packed(impl, pack) is True
+    assert direct_publish.publish_packed(impl, pack) is True
+    assert asked == [1, 2] and impl.seq == 2
+    assert good.sent == [b"\x03\0\0\0\x01\x01\x02", b"\x03\0\0\0\x02\x01\x02"]
+    assert impl.message_data_sent == 14
+    # a connection that fails is closed (each time it fails), the others still get the message
+    assert broken.closed == 2
+    impl.closed = True
+    with pytest.raises(rospy.ROSException):
+        direct_publish.publish_packed(impl, pack)
+    assert asked == [1, 2]
+
+
+def test_publish_packed_holds_the_publish_lock():
+    impl = FakePublisherImpl([RecordingConnection()])
+    held = []
+    direct_publish.publish_packed(impl, lambda seq: held.append(impl.publock._is_owned()) or b"\0\0\0\0")
+    assert held == [True]

@@ -182,24 +182,32 @@ def _header_bytes(seq, frame_id, stamp):
 _ONE_COPY_BYTES = 1 << 20
 
 
-def _prefix_and_array(prefix, data):
-    """prefix, then data as a length-prefixed array. A large array is copied
-    once, into one buffer (a 4000 x 4000 grid is 16 MB: every copy counts);
-    a small one goes the way that costs fewer Python steps."""
+def _prefix_and_array(prefix, data, framed=False, tail=b"", count=None):
+    """prefix, then data as an array prefixed with its length (`count`
+    elements, default data.size; a polygon counts its points), then tail; framed: all
+    of it after its own length, as TCPROS sends a message (then the
+    publisher sends these bytes as they are). A large array is copied once,
+    into one buffer (a 4000 x 4000 grid is 16 MB: every copy counts); a
+    small one goes the way that costs fewer Python steps."""
+    size = len(prefix) + 4 + data.nbytes + len(tail)
+    lead = _U32.pack(size) if framed else b""
     if data.nbytes < _ONE_COPY_BYTES:
-        return b"".join((prefix, _U32.pack(data.size), data.tobytes()))
-    start = len(prefix)
-    out = bytearray(start + 4 + data.nbytes)
-    out[:start] = prefix
-    _U32.pack_into(out, start, data.size)
-    np.frombuffer(out, dtype=data.dtype, offset=start + 4)[:] = data
+        return b"".join((lead, prefix, _U32.pack(data.size if count is None else count), data.tobytes(), tail))
+    start = len(lead) + len(prefix)
+    out = bytearray(len(lead) + size)
+    out[:start] = lead + prefix
+    _U32.pack_into(out, start, data.size if count is None else count)
+    end = start + 4 + data.nbytes
+    np.frombuffer(out, dtype=data.dtype, count=data.size, offset=start + 4)[:] = data.reshape(-1)
+    out[end:] = tail
     return out
 
 
-def grid_bytes(seq, grid):
+def grid_bytes(seq, grid, framed=False):
     """A publisher light OccupancyGrid serialized as nav_msgs/OccupancyGrid,
     header.seq = `seq`: grid_to_message's bytes, packed at once (no message
-    object, the data copied once)."""
+    object, the data copied once); framed: after their length (see
+    _prefix_and_array), as every packer here takes it."""
     info = grid.info
     load = to_time(info.map_load_time)
     width, height = int(info.width), int(info.height)
@@ -208,16 +216,17 @@ def grid_bytes(seq, grid):
     return _prefix_and_array(
         _header_bytes(seq, grid.header.frame_id, grid.header.stamp)
         + _GRID_INFO.pack(load.secs, load.nsecs, info.resolution, width, height, position.x, position.y, position.z,
-                          orientation.x, orientation.y, orientation.z, orientation.w), data)
+                          orientation.x, orientation.y, orientation.z, orientation.w), data, framed)
 
 
-def grid_update_bytes(seq, update):
+def grid_update_bytes(seq, update, framed=False):
     """A publisher light update serialized as map_msgs/OccupancyGridUpdate
     (update_to_message's bytes), header.seq = `seq`."""
     width, height = int(update.width), int(update.height)
     data = _int8_flat(update.data, width * height, "OccupancyGridUpdate.data")
     return _prefix_and_array(
-        _header_bytes(seq, update.header.frame_id, update.header.stamp) + _GRID_WINDOW.pack(int(update.x), int(update.y), width, height), data)
+        _header_bytes(seq, update.header.frame_id, update.header.stamp) + _GRID_WINDOW.pack(int(update.x), int(update.y), width, height),
+        data, framed)
 
 
 def light_polygon_points(light):
@@ -229,9 +238,10 @@ def light_polygon_points(light):
     return points
 
 
-def footprint_bytes(seq, light):
+def footprint_bytes(seq, light, framed=False):
     """A light PolygonStamped (the costmap's footprint) serialized, header.seq = `seq`."""
-    return polygon_stamped_bytes(seq, light_polygon_points(light), light.header.frame_id, light.header.stamp)
+    return polygon_stamped_bytes(seq, light_polygon_points(light), light.header.frame_id, light.header.stamp,
+                                 framed)
 
 
 def occupancy_grid_update_to_array(msg):
@@ -281,14 +291,15 @@ def polygon_stamped(points, frame_id="", stamp=0.0):
 footprint_to_polygon_stamped = polygon_stamped
 
 
-def polygon_stamped_bytes(seq, points, frame_id="", stamp=0.0):
+def polygon_stamped_bytes(seq, points, frame_id="", stamp=0.0, framed=False):
     """polygon_stamped(points, frame_id, stamp) serialized, header.seq = `seq`:
-    the same bytes as genpy's, packed at once (no Point32 object per vertex)."""
+    the same bytes as genpy's, packed at once (no Point32 object per vertex);
+    framed: after their length (see _prefix_and_array)."""
     if isinstance(points, np.ndarray) and points.dtype == np.float32 and points.ndim == 2 and points.shape[1] == 3:
         vertices = np.ascontiguousarray(points, dtype="<f4")  # already Point32's layout (the footprint's)
     else:
         vertices = np.ascontiguousarray(_points_array(points) if len(points) else np.zeros((0, 3)), dtype="<f4")
-    return b"".join((_header_bytes(seq, frame_id, stamp), _U32.pack(vertices.shape[0]), vertices.tobytes()))
+    return _prefix_and_array(_header_bytes(seq, frame_id, stamp), vertices, framed, count=vertices.shape[0])
 
 
 # --------------------------------------------------------------------------
@@ -440,13 +451,12 @@ def _voxel_grid_fields(voxel_grid):
 _VOXEL_TAIL = struct.Struct("<3f3d3I")
 
 
-def voxel_grid_bytes(seq, voxel_grid):
+def voxel_grid_bytes(seq, voxel_grid, framed=False):
     """A voxel grid description serialized as costmap_2d_py/VoxelGrid
     (voxel_grid_message's bytes), header.seq = `seq`."""
     header, data, origin, resolutions, sizes = _voxel_grid_fields(voxel_grid)
-    out = _prefix_and_array(_header_bytes(seq, header.frame_id, header.stamp), data.astype("<u4", copy=False))
-    out += _VOXEL_TAIL.pack(*origin, *resolutions, *sizes)
-    return out
+    return _prefix_and_array(_header_bytes(seq, header.frame_id, header.stamp), data.astype("<u4", copy=False),
+                             framed, _VOXEL_TAIL.pack(*origin, *resolutions, *sizes))
 
 
 class _PackedPointCloud(PointCloud):

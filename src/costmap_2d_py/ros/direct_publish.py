@@ -20,15 +20,25 @@ install(impl, queue_size) makes a rospy _PublisherImpl wrap its new
 connections in DirectConnection instead of QueuedConnection; it repeats
 the three things rospy's add_connection does besides wrapping (add the
 connection, tell the subscriber listeners, send the latched message).
+
+publish_packed(impl, pack) publishes a message whose bytes are packed
+already (the footprint and the grid updates, every cycle) as rospy's
+publish would, without its steps around them: no message object, no
+BytesIO written, read back and truncated: the packer puts the length in
+front as it packs.
 """
 
 import collections
 import errno
+import logging
 import socket
 import threading
 
-from rospy.exceptions import TransportTerminated
+from rospy.core import is_shutdown
+from rospy.exceptions import ROSException, TransportTerminated
 from rospy.topics import _TopicImpl
+
+_logger = logging.getLogger("rospy.topics")
 
 _CLOSED_ERRNOS = (errno.EPIPE, errno.ECONNRESET, errno.ENOTCONN, errno.EBADF, errno.ESHUTDOWN)
 
@@ -164,3 +174,40 @@ def install(impl, queue_size):
         return True
 
     impl.add_connection = add_connection
+
+
+def publish_packed(impl, pack):
+    """Publish on the rospy _PublisherImpl `impl` the message whose serialized
+    bytes, after their 4-byte little-endian length (what TCPROS sends),
+    `pack(seq)` returns, as impl.publish would: under the publish lock,
+    numbered impl.seq + 1 and counted only when a subscriber is connected
+    (`pack` is not called otherwise), sent to every connection, a connection
+    that fails closed. For a publication that does not latch (rospy keeps a
+    latched topic's message object to send to later subscribers). Returns
+    whether anything was sent."""
+    failed = []
+    with impl.publock:
+        if impl.closed:
+            if is_shutdown():
+                return False  # rospy's rule: no guarantee for what is published during shutdown
+            raise ROSException("publish() to a closed topic")
+        connections = impl.connections
+        if not connections:
+            return False
+        seq = impl.seq + 1
+        data = pack(seq)
+        impl.seq = seq
+        for connection in connections:
+            try:
+                if not is_shutdown():
+                    connection.write_data(data)
+            except Exception as error:  # rospy drops the connection, whatever went wrong
+                _logger.debug("publisher connection to [%s] terminated: %s", connection.endpoint_id, error)
+                failed.append(connection)
+        impl.message_data_sent += len(data)
+    for connection in failed:
+        try:
+            connection.close()
+        except Exception:
+            pass
+    return True

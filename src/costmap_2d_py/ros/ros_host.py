@@ -393,6 +393,15 @@ class _RosPublication:
         return msg
 
     def publish(self, msg):
+        packer = self._packer
+        if packer is not None and not self.latch and not isinstance(msg, genpy.Message):
+            # the footprint and the grid updates, every cycle: packed only when
+            # somebody listens, and sent without rospy's steps around the bytes
+            impl = self._pub.impl
+            if impl is None:
+                raise rospy.ROSException("publish() to an unregistered() handle")
+            direct_publish.publish_packed(impl, lambda seq: packer(seq, msg, framed=True))
+            return
         if not self.latch and self._pub.get_num_connections() == 0:
             return  # nobody listens (rospy would drop it too): build nothing
         if self._packer is not None and not isinstance(msg, genpy.Message):
