@@ -261,10 +261,8 @@ class Transform:
         floats from the quaternion when there is one (the same arithmetic,
         without numpy)."""
         if self._rotation is None:
-            rows = quaternion_to_matrix_rows(self.quaternion)
-        else:
-            rows = self._rotation
-        return quaternion_to_yaw(*matrix_to_quaternion(rows))
+            return tf2_pose_yaw(self.quaternion)
+        return quaternion_to_yaw(*matrix_to_quaternion(self._rotation))
 
     def get_quaternion(self):
         """(x, y, z, w): the quaternion given, else one derived from `rotation`."""
@@ -304,6 +302,13 @@ def quaternion_to_matrix_rows(q):
 def quaternion_to_matrix(q):
     """(x, y, z, w) -> 3x3 rotation matrix, as tf2's Matrix3x3(Quaternion)."""
     return np.array(quaternion_to_matrix_rows(q))
+
+
+def tf2_pose_yaw(q):
+    """The yaw of the identity pose pushed through a transform of rotation
+    q = (x, y, z, w), floats: the yaw of the quaternion Matrix3x3::getRotation
+    rebuilds from q's matrix, as tf2's doTransform of a PoseStamped gives it."""
+    return quaternion_to_yaw(*matrix_to_quaternion(quaternion_to_matrix_rows(q)))
 
 
 def quaternion_to_yaw(x, y, z, w):
@@ -479,6 +484,16 @@ class Host:
             return True
         except TransformException:
             return False
+
+    def lookup_pose_2d(self, target_frame, source_frame, stamp):
+        """(x, y, yaw, stamp) of source_frame's origin in target_frame, as
+        tf2's doTransform of the identity pose gives it (the yaw of the
+        quaternion Matrix3x3::getRotation rebuilds; see
+        Transform.yaw_as_tf2_pose) and the transform's stamp (seconds).
+        Raises what lookup_transform raises."""
+        transform = self.lookup_transform(target_frame, source_frame, stamp)
+        x, y, _ = transform.translation.tolist()
+        return x, y, transform.yaw_as_tf2_pose(), transform.stamp
 
     # clock, seconds (sim or wall as the host decides)
     def now(self):

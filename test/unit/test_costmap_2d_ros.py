@@ -34,8 +34,8 @@ from costmap_2d_py.layers.obstacle_layer import ObstacleLayer
 from costmap_2d_py.layers.static_layer import StaticLayer
 from costmap_2d_py.observation import Observation
 from costmap_2d_py.ros import reconfigure
-from costmap_2d_py.host import matrix_to_quaternion, quaternion_to_yaw
-from costmap_2d_py.ros.costmap_2d_ros import Costmap2DROS, duration_ns, pose_from_transform
+from costmap_2d_py.host import Host, matrix_to_quaternion, quaternion_to_yaw
+from costmap_2d_py.ros.costmap_2d_ros import Costmap2DROS, duration_ns
 from costmap_2d_py.ros.plugin_loader import ClassLoader, PluginError
 
 import interleave
@@ -381,6 +381,23 @@ def test_get_robot_pose_error_texts_are_throttled(error, text):
     assert [t for _, t in host.logs].count(text) == 1
     assert cm.get_robot_pose() is None
     assert ("error", text) in host.logs and [t for _, t in host.logs].count(text) == 2
+
+
+class _OneTransformHost(Host):
+    """A host whose every lookup gives one Transform: Host.lookup_pose_2d's own arithmetic."""
+
+    def __init__(self, transform):
+        super().__init__("/")
+        self.transform = transform
+
+    def lookup_transform(self, target_frame, source_frame, stamp, timeout=0.0):
+        return self.transform
+
+
+def pose_from_transform(transform):
+    x, y, yaw, stamp = _OneTransformHost(transform).lookup_pose_2d("map", "base_link", 0.0)
+    assert stamp == transform.stamp
+    return x, y, yaw
 
 
 def test_yaw_follows_tf2_get_rotation_and_get_yaw():

@@ -9,6 +9,7 @@ import struct
 import threading
 
 import genpy
+import numpy as np
 import pytest
 import rospy
 import tf2_py
@@ -196,3 +197,31 @@ def test_unregister_during_a_reopen_unregisters_the_new_subscriber(monkeypatch):
     assert all(made.unregistered for made in _FakeSubscriber.made)
     sub.open(filtered=True)  # after unregister(): makes nothing
     assert len(_FakeSubscriber.made) == 2
+
+
+def test_lookup_pose_2d_is_the_pose_of_lookup_transform_bit_for_bit():
+    """RosHost.lookup_pose_2d reads tf2's message fields directly; it gives
+    exactly what Host.lookup_pose_2d derives from lookup_transform's
+    Transform, and raises the same exceptions."""
+    from costmap_2d_py import host as host_mod
+
+    rng = np.random.default_rng(11)
+    buffer = tf2_ros.Buffer(rospy.Duration(100.0), debug=False)
+    host = RosHost("/costmap_node", tf_buffer=buffer)
+    for k in range(60):
+        ts = TransformStamped()
+        ts.header.frame_id, ts.child_frame_id = "odom", "base_link"
+        ts.header.stamp = rospy.Time(10 + k, 0)
+        ts.transform.translation.x, ts.transform.translation.y, ts.transform.translation.z = rng.normal(size=3) * 5
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        (ts.transform.rotation.x, ts.transform.rotation.y, ts.transform.rotation.z,
+         ts.transform.rotation.w) = q
+        buffer.set_transform(ts, "test")
+    for stamp in list(np.linspace(10.0, 69.0, 97)) + [0.0]:
+        expected = host_mod.Host.lookup_pose_2d(host, "odom", "base_link", float(stamp))
+        assert host.lookup_pose_2d("odom", "base_link", float(stamp)) == expected
+    for args, error in ((("odom", "nowhere", 20.0), host_mod.LookupException),
+                        (("odom", "base_link", 80.0), host_mod.ExtrapolationException)):
+        with pytest.raises(error):
+            host.lookup_pose_2d(*args)

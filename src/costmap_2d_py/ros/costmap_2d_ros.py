@@ -140,19 +140,6 @@ def time_ns(seconds):
     return int(round(seconds * 1e9))
 
 
-def pose_from_transform(transform):
-    """(x, y, yaw) of the robot pose the reference derives from a
-    global <- base transform: the identity pose pushed through tf2's
-    doTransform, i.e. the translation, and the yaw of the quaternion that
-    Matrix3x3::getRotation rebuilds from the rotation matrix."""
-    x, y, _ = transform.translation.tolist()
-    return x, y, transform.yaw_as_tf2_pose()
-
-
-
-
-
-
 def _as_float32_value(value):
     """A double stored in a C++ float member, read back as a double."""
     return float(np.float32(value))
@@ -505,9 +492,9 @@ class Costmap2DROS:
             # a lookup at the current time fails exactly when canTransform would say no,
             # so the reference's canTransform + lookupTransform is one lookup here
             try:
-                transform = host.lookup_transform(self.global_frame, self.robot_base_frame, current_time)
+                x, y, yaw, stamp = host.lookup_pose_2d(self.global_frame, self.robot_base_frame, current_time)
             except host_mod.TransformException:
-                transform = host.lookup_transform(self.global_frame, self.robot_base_frame, 0.0)
+                x, y, yaw, stamp = host.lookup_pose_2d(self.global_frame, self.robot_base_frame, 0.0)
         except host_mod.ConnectivityException as exc:
             host.error_throttle(1.0, "Connectivity Error looking up robot pose: %s\n" % exc, key="pose_connectivity")
             return None
@@ -520,13 +507,12 @@ class Costmap2DROS:
             host.error_throttle(1.0, "No Transform available Error looking up robot pose: %s\n" % exc,
                                 key="pose_lookup")
             return None
-        if current_time - transform.stamp > self.transform_tolerance:
+        if current_time - stamp > self.transform_tolerance:
             host.warn_throttle(1.0, "Costmap2DROS transform timeout. Current time: %.4f, global_pose stamp: %.4f, "
-                               "tolerance: %.4f" % (current_time, transform.stamp, self.transform_tolerance),
+                               "tolerance: %.4f" % (current_time, stamp, self.transform_tolerance),
                                key="pose_timeout")
             return None
-        x, y, yaw = pose_from_transform(transform)
-        return x, y, yaw, transform.stamp
+        return x, y, yaw, stamp
 
     # -- one cycle (thread-free API) ---------------------------------------------------
     def update_map(self):

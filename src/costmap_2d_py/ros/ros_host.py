@@ -537,14 +537,14 @@ class RosHost(Host):
         ns = int(round(stamp * 1e9))
         return rospy.Time(ns // 1000000000, ns % 1000000000)
 
-    def lookup_transform(self, target_frame, source_frame, stamp, timeout=0.0):
+    def _lookup(self, target_frame, source_frame, stamp, timeout=0.0):
+        """tf2's TransformStamped, its exceptions as the host's."""
         buffer = self._buffer()
         when = self._to_rostime(stamp)
         try:
             if timeout and timeout > 0.0:
-                ts = buffer.lookup_transform(target_frame, source_frame, when, rospy.Duration.from_sec(timeout))
-            else:
-                ts = buffer.lookup_transform_core(target_frame, source_frame, when)
+                return buffer.lookup_transform(target_frame, source_frame, when, rospy.Duration.from_sec(timeout))
+            return buffer.lookup_transform_core(target_frame, source_frame, when)
         except tf2_ros.LookupException as exc:
             raise host_mod.LookupException(str(exc)) from None
         except tf2_ros.ConnectivityException as exc:
@@ -558,7 +558,17 @@ class RosHost(Host):
             raise host_mod.LookupException(str(exc)) from None
         except tf2_ros.TransformException as exc:
             raise host_mod.TransformException(str(exc)) from None
-        return conversions.transform_from_msg(ts)
+
+    def lookup_transform(self, target_frame, source_frame, stamp, timeout=0.0):
+        return conversions.transform_from_msg(self._lookup(target_frame, source_frame, stamp, timeout))
+
+    def lookup_pose_2d(self, target_frame, source_frame, stamp):
+        """Host.lookup_pose_2d from tf2's message fields, with no Transform
+        (nor its arrays) in between: the robot pose of every cycle."""
+        ts = self._lookup(target_frame, source_frame, stamp)
+        t, q = ts.transform.translation, ts.transform.rotation
+        yaw = host_mod.tf2_pose_yaw((float(q.x), float(q.y), float(q.z), float(q.w)))
+        return float(t.x), float(t.y), yaw, stamp_to_sec(ts.header.stamp)
 
     def can_transform(self, target_frame, source_frame, stamp, timeout=0.0):
         when = self._to_rostime(stamp)
