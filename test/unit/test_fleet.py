@@ -137,6 +137,16 @@ def test_multi_bag_replay_equals_single_bag_replays_and_reports_bad_bags(bags, c
     bad = [(row["bag"], row["status"]) for row in rows if row["status"] != "ok"]
     assert bad == [("truncated", "error"), ("garbage", "error")]
     assert "Unindexed" in rows[1]["error"]
+    # the workers that replayed keep their cached kernels lean, as the node does
+    installed = client.run(_lean_cache_installed)
+    assert any(installed.values()), installed
+
+
+def _lean_cache_installed():
+    import sys
+
+    module = sys.modules.get("costmap_2d_py.kernels.lean_cache")
+    return module is not None and module._installed
 
 
 def test_summary_row_numbers(bags, client, single):

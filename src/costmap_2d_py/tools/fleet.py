@@ -115,7 +115,10 @@ def replay_bag_task(bag_path, params, node_name="costmap_node", costmap_name="co
     exit_for_test: the worker process exits at once (a test's dying worker)."""
     if exit_for_test:
         os._exit(70)
+    from ..kernels import lean_cache
     from . import replay
+
+    lean_cache.install()  # a worker's kernels come from the cache: keep them lean, as the node does
     from ..ros.bag_io import read_bag_events
 
     started = time.perf_counter()

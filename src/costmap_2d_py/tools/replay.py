@@ -264,8 +264,10 @@ def main(argv=None):
     if (args.params is None) == (args.compare is None):
         parser.error("give --params, or --compare PARAMS_A PARAMS_B")
 
+    from ..kernels import lean_cache
     from . import fleet
 
+    lean_cache.install()  # this process's kernels come from the cache: keep them lean, as the node does
     try:
         bags = fleet.expand_bags(args.bag)
     except ValueError as exc:
