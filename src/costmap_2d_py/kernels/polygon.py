@@ -22,6 +22,7 @@ by the column cells, so outline cells appear twice, as in the C++.
 import numba
 import numpy as np
 
+from costmap_2d_py.kernels.obstacle import _world_to_map
 from costmap_2d_py.kernels.raytrace import UINT_MAX, line_cell_count, raytrace_line_cells
 
 
@@ -160,12 +161,11 @@ def world_to_map_cells(wx, wy, origin_x, origin_y, resolution, size_x, size_y):
     my = np.zeros(n, dtype=np.int32)
     valid = np.zeros(n, dtype=np.bool_)
     for i in range(n):
-        fx = (wx[i] - origin_x) / resolution
-        fy = (wy[i] - origin_y) / resolution
-        if wx[i] >= origin_x and wy[i] >= origin_y and fx < size_x and fy < size_y:
+        ok, cx, cy = _world_to_map(wx[i], wy[i], origin_x, origin_y, resolution, size_x, size_y)
+        if ok:
             valid[i] = True
-            mx[i] = np.int32(fx)
-            my[i] = np.int32(fy)
+            mx[i] = cx
+            my[i] = cy
     return mx, my, valid
 
 
@@ -198,7 +198,7 @@ def place_polygon(x, y, cos_th, sin_th, points):
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def fill_convex_polygon(char_map, size_x, size_y, origin_x, origin_y, resolution, points, cost):
     """Costmap2D::setConvexPolygonCost in one pass: every vertex of the
-    (N, 2+) float64 world `points` to its cell (world_to_map_cells' rule),
+    (N, 2+) float64 world `points` to its cell (worldToMap, obstacle._world_to_map),
     the convex fill of those cells (convex_fill_offsets) set to `cost` in
     the flat uint8 `char_map`. Returns False, writing nothing, when a vertex
     is off the grid. size_x must be > 0."""
@@ -206,14 +206,11 @@ def fill_convex_polygon(char_map, size_x, size_y, origin_x, origin_y, resolution
     xs = np.empty(n, dtype=np.int64)
     ys = np.empty(n, dtype=np.int64)
     for i in range(n):
-        wx = points[i, 0]
-        wy = points[i, 1]
-        fx = (wx - origin_x) / resolution
-        fy = (wy - origin_y) / resolution
-        if not (wx >= origin_x and wy >= origin_y and fx < size_x and fy < size_y):
+        ok, mx, my = _world_to_map(points[i, 0], points[i, 1], origin_x, origin_y, resolution, size_x, size_y)
+        if not ok:
             return False
-        xs[i] = np.int64(fx)
-        ys[i] = np.int64(fy)
+        xs[i] = mx
+        ys[i] = my
     if n < 3:
         return True
     for offset in convex_fill_offsets(size_x, xs, ys):

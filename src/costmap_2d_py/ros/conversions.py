@@ -191,12 +191,12 @@ def _prefix_and_array(prefix, data, framed=False, tail=b"", count=None):
     small one goes the way that costs fewer Python steps."""
     size = len(prefix) + 4 + data.nbytes + len(tail)
     lead = _U32.pack(size) if framed else b""
+    length = _U32.pack(data.size if count is None else count)
     if data.nbytes < _ONE_COPY_BYTES:
-        return b"".join((lead, prefix, _U32.pack(data.size if count is None else count), data.tobytes(), tail))
+        return b"".join((lead, prefix, length, data.tobytes(), tail))
     start = len(lead) + len(prefix)
     out = bytearray(len(lead) + size)
-    out[:start] = lead + prefix
-    _U32.pack_into(out, start, data.size if count is None else count)
+    out[:start + 4] = lead + prefix + length
     end = start + 4 + data.nbytes
     np.frombuffer(out, dtype=data.dtype, count=data.size, offset=start + 4)[:] = data.reshape(-1)
     out[end:] = tail

@@ -404,11 +404,12 @@ class _RosPublication:
             return
         if not self.latch and self._pub.get_num_connections() == 0:
             return  # nobody listens (rospy would drop it too): build nothing
-        if self._packer is not None and not isinstance(msg, genpy.Message):
-            # the footprint and the grids, every cycle: their bytes packed at
-            # once; rospy numbers the message impl.seq + 1 as it would a genpy one
+        if packer is not None and not isinstance(msg, genpy.Message):
+            # a latched light message (the full grid): rospy keeps it for later
+            # subscribers, so it goes through rospy, as bytes packed at once
+            # and numbered impl.seq + 1 as rospy numbers a genpy one
             raw = rospy.AnyMsg()
-            raw._buff = self._packer(self._pub.impl.seq + 1, msg)
+            raw._buff = packer(self._pub.impl.seq + 1, msg)
             self._pub.publish(raw)
             return
         self._pub.publish(self.to_message(msg))

@@ -116,10 +116,10 @@ def replay_bag_task(bag_path, params, node_name="costmap_node", costmap_name="co
     if exit_for_test:
         os._exit(70)
     from ..kernels import lean_cache
+    from ..ros.bag_io import read_bag_events
     from . import replay
 
     lean_cache.install()  # a worker's kernels come from the cache: keep them lean, as the node does
-    from ..ros.bag_io import read_bag_events
 
     started = time.perf_counter()
     result = {"bag": bag_path, "ok": False, "error": None}
