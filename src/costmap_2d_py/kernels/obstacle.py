@@ -84,9 +84,11 @@ def mark_points(flat_map, size_x, size_y, origin_x, origin_y, resolution,
     Returns the new (min_x, min_y, max_x, max_y).
     """
     for i in range(cloud.shape[0]):
-        px = float(cloud[i, 0])
-        py = float(cloud[i, 1])
-        pz = float(cloud[i, 2])
+        # float64 as the reference's doubles (float() of a float32 stays float32 in numba,
+        # and would give _world_to_map and _touch a second specialization to compile)
+        px = np.float64(cloud[i, 0])
+        py = np.float64(cloud[i, 1])
+        pz = np.float64(cloud[i, 2])
         if pz > max_obstacle_height:
             continue
         sq_dist = (px - ox) * (px - ox) + (py - oy) * (py - oy) + (pz - oz) * (pz - oz)
@@ -121,8 +123,8 @@ def raytrace_points(flat_map, size_x, size_y, origin_x, origin_y, resolution, ma
     (min_x, min_y, max_x, max_y).
     """
     for i in range(cloud.shape[0]):
-        wx = float(cloud[i, 0])
-        wy = float(cloud[i, 1])
+        wx = np.float64(cloud[i, 0])
+        wy = np.float64(cloud[i, 1])
         a = wx - ox
         b = wy - oy
 

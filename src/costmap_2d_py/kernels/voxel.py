@@ -234,7 +234,7 @@ def raytrace_line(data, costmap, size_x, x0, y0, z0, x1, y1, z1, max_length, act
     or ACTION_CLEAR_IN_MAP."""
     _walk_line(data, costmap, size_x, x0, y0, z0, x1, y1, z1, max_length, action, unknown_threshold,
                mark_threshold, free_cost, unknown_cost, min_length, np.zeros(0, dtype=np.uint8),
-               np.zeros(0, dtype=np.int64), 0)
+               np.zeros(0, dtype=np.int64), np.int64(0))
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -459,7 +459,8 @@ def clear_observation(data, costmap, size_x, size_y, size_z, cloud, ox, oy, oz,
     # cell once, after every ray, gives what setting it at every voxel gives.
     seen = np.zeros(size_x * size_y, dtype=np.uint8)
     crossed = np.empty(size_x * size_y, dtype=np.int64)
-    n_crossed = 0
+    # int64, not the literal 0: a literal would compile _walk_line and _visit twice
+    n_crossed = np.int64(0)
     for i in range(cloud.shape[0]):
         wpx = np.float64(cloud[i, 0])
         wpy = np.float64(cloud[i, 1])

@@ -45,7 +45,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from .. import cost_values
-from ..kernels.translate import translate_rows
+from ..kernels.translate import translate_window
 
 OCCUPANCY_GRID = "nav_msgs/OccupancyGrid"
 OCCUPANCY_GRID_UPDATE = "map_msgs/OccupancyGridUpdate"
@@ -79,9 +79,19 @@ def translate_costs(costs):
         raise TypeError("translate_costs takes a uint8 cost array, got dtype %s" % costs.dtype)
     out = np.empty(costs.shape, dtype=np.int8)
     if costs.size:
-        # a window of the grid stays a strided 2D view; other shapes go flat
-        rows = costs if costs.ndim == 2 else costs.reshape(1, -1)
-        translate_rows(rows, COST_TRANSLATION_TABLE, out.reshape(rows.shape))
+        flat = np.ascontiguousarray(costs).reshape(-1)
+        translate_window(flat, flat.size, 0, 1, flat.size, COST_TRANSLATION_TABLE, out.reshape(-1))
+    return out
+
+
+def translate_grid_window(grid, x0, y0, width, height):
+    """The occupancy values of grid[y0:y0 + height, x0:x0 + width] (grid:
+    uint8, C-contiguous (size_y, size_x)), flat int8, a new array; read in
+    place, without a copy of the window."""
+    out = np.empty(width * height, dtype=np.int8)
+    if out.size:
+        size_x = grid.shape[1]
+        translate_window(grid.reshape(-1), size_x, y0 * size_x + x0, height, width, COST_TRANSLATION_TABLE, out)
     return out
 
 
@@ -249,8 +259,8 @@ class Costmap2DPublisher:
 
     def _prepare_update(self):
         with self._mutex():
-            x0, y0, width, height, window = self._window_cells()
-            data = translate_costs(window).reshape(-1)
+            x0, y0, width, height, _ = self._window_cells()
+            data = translate_grid_window(self.costmap.costmap, x0, y0, width, height)
         return make_occupancy_grid_update(self.global_frame, self.host.now(), x0, y0, width, height, data)
 
     def _prepare_costmap_update(self):
