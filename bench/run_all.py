@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Run every benchmark suite and print their rows as one table (what `make bench` runs).
 
-    /usr/bin/python3 bench/run_all.py [--quick] [--only live,kernels,cycles,node,scale,fleet] [--shared DIR]
+    /usr/bin/python3 bench/run_all.py [--quick] [--only live,kernels,cycles,node,clock,scale,fleet] [--shared DIR]
 
 The live rows come first: bench_live.py plays every shared conformance
 case (../shared/conformance/cases, or --shared DIR) through the live node
@@ -9,7 +9,7 @@ and puts its CPU per tick, start-up CPU and peak RSS beside the C++ node's
 (the golden timing.json); the in-process rows after them are the breakdown.
 The scale rows (bench_scale.py) follow; their plot is build/bench/scale.png.
 Each suite (bench_live.py, bench_kernels.py, bench_cycles.py, bench_node.py,
-bench_scale.py, bench_fleet.py) runs in its
+bench_clock.py, bench_scale.py, bench_fleet.py) runs in its
 own process, so that one's memory and threads do not weigh on the next;
 its progress goes to build/bench/<suite>.log and its rows come back as
 JSON. The table is printed and written to build/bench/results.md (rows also
@@ -34,6 +34,7 @@ SUITES = (
     ("kernels", "bench_kernels.py", [], ["--repeats", "3"]),
     ("cycles", "bench_cycles.py", [], ["--repeats", "2"]),
     ("node", "bench_node.py", [], ["--warm-runs", "2"]),
+    ("clock", "bench_clock.py", [], ["--seconds", "4"]),
     ("scale", "bench_scale.py", [], ["--cycles", "4"]),
     ("fleet", "bench_fleet.py", [], ["--repeats", "1", "--bags", "4", "--duration", "4"]),
 )

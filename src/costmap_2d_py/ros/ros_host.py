@@ -56,7 +56,7 @@ from rospy.numpy_msg import numpy_msg
 from .. import host as host_mod
 from ..host import Host, join_name
 from ..sensor_data import WIRE_DECODERS, SensorDataError, stamp_to_sec
-from . import conversions, direct_publish, lean_receive
+from . import conversions, direct_publish, lean_clock, lean_receive
 
 _MISSING = host_mod._MISSING
 
@@ -453,6 +453,7 @@ class RosHost(Host):
             clock_sub = getattr(rospy.impl.simtime, "_clock_sub", None)
             if clock_sub is not None:
                 lean_receive.install(clock_sub.impl)
+                lean_clock.install(clock_sub)
         self._shared = _shared
 
     def child(self, name):
@@ -597,13 +598,18 @@ class RosHost(Host):
         """Block until ROS time reaches `deadline_ns`, goes back before
         `since_ns` (a bag played again), `stop` (a threading.Event) is set,
         or the node shuts down. Under simulated time this waits on rospy's
-        time condition, which every /clock message wakes: no polling."""
+        time condition, which every /clock message wakes: no polling; with
+        the lean clock (lean_clock.install, done with the first RosHost) only
+        the /clock message that makes the wait due wakes it."""
         if rospy.rostime.is_wallclock():
             while not stop.is_set() and not rospy.is_shutdown():
                 now = rospy.Time.now().to_nsec()
                 if now >= deadline_ns or now < since_ns:
                     return
                 stop.wait(min((deadline_ns - now) / 1e9, _WAIT_SLICE_S))
+            return
+        if lean_clock.installed():
+            lean_clock.wait_until_ns(deadline_ns, since_ns, stop)
             return
         cond = rospy.rostime.get_rostime_cond()
         while not stop.is_set() and not rospy.is_shutdown():
