@@ -29,9 +29,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import common  # noqa: E402
-from bench_node import Processes  # noqa: E402
-
-from costmap_2d_py.sim.ports import free_port  # noqa: E402
+from bench_node import Processes, private_master  # noqa: E402
 
 NODE_NAME = "costmap_node"
 FOOTPRINT_TOPIC = "/costmap_node/costmap/footprint"
@@ -142,26 +140,14 @@ def measure(procs, probe, env, log_dir, rate_hz, seconds, node_prefix):
 
 
 def run(args):
-    import rosgraph
     import rosparam
 
     log_dir = os.path.join(common.REPO, "build", "bench", "node_logs")
     os.makedirs(log_dir, exist_ok=True)
-    port = free_port()
-    env = dict(os.environ)
-    env["ROS_MASTER_URI"] = "http://127.0.0.1:%d" % port
-    env["ROS_HOSTNAME"] = "127.0.0.1"
-    env.setdefault("ROS_HOME", os.path.join(common.REPO, "build", "ros_home"))
-    os.environ.update({k: env[k] for k in ("ROS_MASTER_URI", "ROS_HOSTNAME", "ROS_HOME")})
     procs = Processes()
     results = []
     try:
-        procs.start(["roscore", "-p", str(port)], env, os.path.join(log_dir, "clock_roscore.log"))
-        deadline = time.monotonic() + 30
-        while not rosgraph.is_master_online():
-            if time.monotonic() > deadline:
-                raise RuntimeError("the ROS master did not come up within 30 s")
-            time.sleep(0.1)
+        env = private_master(procs, log_dir, "clock_roscore.log")
         for data, namespace in rosparam.load_file(os.path.join(common.CONFORMANCE_DATA, CASE, "params.yaml")):
             rosparam.upload_params(namespace, data)
         import rospy

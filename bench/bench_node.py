@@ -184,32 +184,40 @@ def big_map_message(occupancy):
     return msg
 
 
-def run(args):
+def private_master(procs, log_dir, log_name):
+    """Start a roscore on a free loopback port (one of `procs`) and point
+    this process at it; returns the environment for the nodes to start."""
     import rosgraph
-    import rosparam
 
-    cpp = common.load_cpp_reference()
-    out_dir = os.path.join(common.REPO, "build", "bench")
-    log_dir = os.path.join(out_dir, "node_logs")
-    os.makedirs(log_dir, exist_ok=True)
     port = free_port()
     env = dict(os.environ)
     env["ROS_MASTER_URI"] = "http://127.0.0.1:%d" % port
     env["ROS_HOSTNAME"] = "127.0.0.1"
     env.setdefault("ROS_HOME", os.path.join(common.REPO, "build", "ros_home"))
     os.environ.update({k: env[k] for k in ("ROS_MASTER_URI", "ROS_HOSTNAME", "ROS_HOME")})
+    common.progress("roscore on port %d" % port)
+    procs.start(["roscore", "-p", str(port)], env, os.path.join(log_dir, log_name))
+    deadline = time.monotonic() + 30
+    while not rosgraph.is_master_online():
+        if time.monotonic() > deadline:
+            raise RuntimeError("the ROS master did not come up within 30 s")
+        time.sleep(0.1)
+    return env
+
+
+def run(args):
+    import rosparam
+
+    cpp = common.load_cpp_reference()
+    out_dir = os.path.join(common.REPO, "build", "bench")
+    log_dir = os.path.join(out_dir, "node_logs")
+    os.makedirs(log_dir, exist_ok=True)
     procs = Processes()
     cache_dir = tempfile.mkdtemp(prefix="bench_numba_cache_")
     results = {"cold": [], "warm": []}
     big = {}
     try:
-        common.progress("node: roscore on port %d" % port)
-        procs.start(["roscore", "-p", str(port)], env, os.path.join(log_dir, "roscore.log"))
-        deadline = time.monotonic() + 30
-        while not rosgraph.is_master_online():
-            if time.monotonic() > deadline:
-                raise RuntimeError("the ROS master did not come up within 30 s")
-            time.sleep(0.1)
+        env = private_master(procs, log_dir, "roscore.log")
         params = rosparam.load_file(os.path.join(common.CONFORMANCE_DATA, CASE, "params.yaml"))
         for data, namespace in params:
             rosparam.upload_params(namespace, data)
