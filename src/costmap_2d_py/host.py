@@ -485,6 +485,14 @@ class Host:
         except TransformException:
             return False
 
+    def transform_generation(self):
+        """A number that changes whenever a transform is added to or removed
+        from what lookup_transform answers from, or None when the host
+        cannot tell (then every check must be made again). Equal numbers at
+        two moments mean a transform that could not be looked up at the
+        first cannot be at the second either."""
+        return None
+
     def lookup_pose_2d(self, target_frame, source_frame, stamp):
         """(x, y, yaw, stamp) of source_frame's origin in target_frame, as
         tf2's doTransform of the identity pose gives it (the yaw of the

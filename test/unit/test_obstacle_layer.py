@@ -1,6 +1,7 @@
 """ObstacleLayer: the reference's obstacle_tests.cpp, plus parameters, sensor callbacks, the
 transform wait, raytrace clipping, footprint clearing, combination methods and rolling."""
 
+import collections
 import math
 from types import SimpleNamespace as NS
 
@@ -415,9 +416,12 @@ def test_point_cloud_needs_no_tolerance_but_every_target_frame():
     assert len(olayer.observation_buffers[0].get_observations()) == 1
 
 
-def test_a_message_whose_transform_never_comes_is_dropped():
+@pytest.mark.parametrize("generation", [None, 3])
+def test_a_message_whose_transform_never_comes_is_dropped(generation):
+    # with a host that counts its transforms (3: none comes) as without one
     tfs = ClockedTransforms(robot_transforms(), latest=5.0)
     node, layers, olayer = make_sensor_layer({"laser": LASER}, transforms=tfs, now=10.0)
+    olayer.host.transform_generation = lambda: generation
     node.root.publish("/scan", make_scan([1.0], stamp=10.0))
     node.root.set_time(19.0)
     layers.update_map(1.0, 2.0, 0.3)
@@ -426,6 +430,7 @@ def test_a_message_whose_transform_never_comes_is_dropped():
     layers.update_map(1.0, 2.0, 0.3)
     (text,) = node.root.messages("warn")
     assert "source laser" in text and "header.stamp = 10.000" in text and "base_laser" in text
+    assert olayer.observation_subscribers[0]["gate"].queue == collections.deque()
     tfs.latest = 100.0
     layers.update_map(1.0, 2.0, 0.3)
     assert olayer.observation_buffers[0].get_observations() == []
@@ -439,6 +444,51 @@ def test_the_wait_queue_holds_fifty_messages():
     gate = olayer.observation_subscribers[0]["gate"]
     assert len(gate.queue) == 50 and gate.queue[0][2] == pytest.approx(10.02)
     assert "wait queue of 50 messages is full" in node.root.messages("warn")[0]
+
+
+class CountingClockedTransforms(ClockedTransforms):
+    def __init__(self, static, latest):
+        super().__init__(static, latest)
+        self.lookups = 0
+
+    def lookup_transform(self, target_frame, source_frame, stamp):
+        self.lookups += 1
+        return super().lookup_transform(target_frame, source_frame, stamp)
+
+
+def test_waiting_messages_are_tried_again_once_a_transform_came():
+    # a host that counts its transforms: a message that failed at one count
+    # is not asked about again until the count moves
+    tfs = CountingClockedTransforms(robot_transforms(), latest=10.02)
+    node, layers, olayer = make_sensor_layer({"laser": LASER}, transforms=tfs, now=10.0)
+    generation = [7]
+    olayer.host.transform_generation = lambda: generation[0]
+    buffer = olayer.observation_buffers[0]
+    node.root.publish("/scan", make_scan([1.0, 1.5], stamp=10.0))  # 10.05 is not there yet
+    asked = tfs.lookups
+    assert asked > 0 and buffer.get_observations() == []
+    tfs.latest = 10.06  # (the count did not move: for such a host, nothing came)
+    layers.update_map(1.0, 2.0, 0.3)
+    assert tfs.lookups == asked and buffer.get_observations() == []
+    generation[0] += 1  # a transform came
+    layers.update_map(1.0, 2.0, 0.3)
+    (observation,) = buffer.get_observations()
+    assert observation.stamp == 10.0 and tfs.lookups > asked
+    assert count_values(layers.get_costmap(), LETHAL_OBSTACLE) == 2
+
+
+def test_a_new_message_tried_at_another_count_has_the_others_tried_again():
+    tfs = CountingClockedTransforms(robot_transforms(), latest=10.02)
+    node, layers, olayer = make_sensor_layer({"laser": LASER}, transforms=tfs, now=10.0)
+    counts = iter([1, 1, 2])  # the first flush's count, then a transform lands before the second scan is tried
+    olayer.host.transform_generation = lambda: next(counts, 2)
+    gate = olayer.observation_subscribers[0]["gate"]
+    node.root.publish("/scan", make_scan([1.0], stamp=10.0))
+    node.root.publish("/scan", make_scan([1.0], stamp=10.01))
+    assert len(gate.queue) == 2 and gate._tried_generation is None
+    asked = tfs.lookups
+    layers.update_map(1.0, 2.0, 0.3)
+    assert tfs.lookups > asked  # both tried again, the count notwithstanding
 
 
 def test_deactivate_stops_and_activate_restarts_the_subscriptions():

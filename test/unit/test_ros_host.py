@@ -225,3 +225,58 @@ def test_lookup_pose_2d_is_the_pose_of_lookup_transform_bit_for_bit():
                         (("odom", "base_link", 80.0), host_mod.ExtrapolationException)):
         with pytest.raises(error):
             host.lookup_pose_2d(*args)
+
+
+def _transform(parent, child, secs):
+    transform = TransformStamped()
+    transform.header.stamp = rospy.Time(secs, 0)
+    transform.header.frame_id = parent
+    transform.child_frame_id = child
+    transform.transform.rotation.w = 1.0
+    return transform
+
+
+def test_the_counting_buffer_counts_every_change_once_it_is_in():
+    from costmap_2d_py.ros.ros_host import CountingBuffer
+
+    buffer = CountingBuffer(rospy.Duration(10.0), debug=False)
+    seen = []
+    original = tf2_ros.Buffer.set_transform
+
+    def spy(self, transform, authority):
+        seen.append(self.generation)  # the count moves after the transform is in, not before
+        return original(self, transform, authority)
+
+    assert buffer.generation == 0
+    tf2_ros.Buffer.set_transform, saved = spy, tf2_ros.Buffer.set_transform
+    try:
+        buffer.set_transform(_transform("odom", "base_link", 10), "test")
+    finally:
+        tf2_ros.Buffer.set_transform = saved
+    assert seen == [0] and buffer.generation == 1
+    buffer.set_transform_static(_transform("base_link", "laser", 0), "test")
+    assert buffer.generation == 2 and buffer.can_transform_core("odom", "laser", rospy.Time(10, 0))[0]
+    buffer.clear()
+    assert buffer.generation == 3 and not buffer.can_transform_core("odom", "base_link", rospy.Time(10, 0))[0]
+
+    # two feeding threads (/tf and /tf_static) lose no count
+    def feed(k):
+        for i in range(500):
+            buffer.set_transform(_transform("odom", "base_%d" % k, 10 + i), "test")
+
+    threads = [threading.Thread(target=feed, args=(k,)) for k in range(4)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert buffer.generation == 3 + 4 * 500
+
+
+def test_transform_generation_only_for_the_buffer_the_host_made():
+    from costmap_2d_py.ros.ros_host import CountingBuffer
+
+    handed_in = RosHost(tf_buffer=tf2_ros.Buffer(rospy.Duration(10.0), debug=False))
+    assert handed_in.transform_generation() is None  # its owner feeds it unseen
+    counted = RosHost(tf_buffer=CountingBuffer(rospy.Duration(10.0), debug=False))
+    counted._shared.tf_buffer.set_transform(_transform("odom", "base_link", 10), "test")
+    assert counted.transform_generation() == 1

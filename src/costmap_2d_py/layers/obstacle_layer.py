@@ -81,6 +81,9 @@ class _TransformGate:
         self.deliver = deliver
         self.queue = collections.deque()
         self._lock = threading.RLock()
+        # the host's transform generation at which every waiting message was
+        # last found not transformable (None: not known, try them all again)
+        self._tried_generation = None
 
     def _header(self, msg):
         header = msg.header
@@ -102,6 +105,8 @@ class _TransformGate:
         """A new message from the subscription."""
         with self._lock:
             self.flush()
+            # the generation the waiting messages were tried at (none waits: any)
+            tried = self._tried_generation if self.queue else None
             try:
                 frame, stamp = self._header(msg)
             except (AttributeError, TypeError, ValueError) as error:
@@ -112,9 +117,12 @@ class _TransformGate:
                 return
             # like the filter, a message that can be transformed passes at
             # once, even ahead of older ones still waiting
+            generation = self.layer.host.transform_generation()
             if self._transformable(frame, stamp):
                 self.deliver(msg)
                 return
+            # the new message was tried at `generation`, the others at `tried`
+            self._tried_generation = generation if not self.queue or generation == tried else None
             self.queue.append((msg, frame, stamp))
             if len(self.queue) > _FILTER_QUEUE_SIZE:
                 _, old_frame, old_stamp = self.queue.popleft()
@@ -130,6 +138,11 @@ class _TransformGate:
             if not self.queue:
                 return
             now = self.layer.host.now()
+            generation = self.layer.host.transform_generation()
+            if generation is not None and generation == self._tried_generation and not any(
+                    stamp + _TF_CACHE_TIME < now for _, _, stamp in self.queue):
+                return  # no transform came since they were tried, and none is too old yet
+            self._tried_generation = generation
             waiting = collections.deque()
             while self.queue:
                 msg, frame, stamp = self.queue.popleft()

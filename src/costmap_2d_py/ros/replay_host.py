@@ -30,13 +30,20 @@ class Tf2Transforms:
 
     def __init__(self, cache_time_s=10.0):
         self.buffer = tf2_py.BufferCore(genpy.Duration(cache_time_s))
+        # grows with every change made through add_tf_message / set_transform
+        # (Host.transform_generation); one thread replays, so no lock
+        self.generation = 0
 
     def add_tf_message(self, msg, static=False, authority="replay"):
         for ts in msg.transforms:
-            if static:
-                self.buffer.set_transform_static(ts, authority)
-            else:
-                self.buffer.set_transform(ts, authority)
+            self.set_transform(ts, authority, static)
+
+    def set_transform(self, ts, authority="replay", static=False):
+        if static:
+            self.buffer.set_transform_static(ts, authority)
+        else:
+            self.buffer.set_transform(ts, authority)
+        self.generation += 1
 
     def lookup_transform(self, target_frame, source_frame, stamp):
         try:
@@ -58,6 +65,10 @@ class ReplayHost(InMemoryHost):
 
     def __init__(self, namespace="/", params=None, cache_time_s=10.0, now=0.0):
         super().__init__(namespace, params=params, transforms=Tf2Transforms(cache_time_s), now=now)
+
+    def transform_generation(self):
+        transforms = self.transforms
+        return transforms.generation if isinstance(transforms, Tf2Transforms) else None
 
     def deliver(self, topic, msg, latched=False):
         """A recorded message: /tf and /tf_static into tf2, the rest to the topic's subscribers."""
@@ -86,4 +97,4 @@ class ReplayHost(InMemoryHost):
         for ts in transforms:
             restamped = copy.deepcopy(ts)
             restamped.header.stamp = time_from_ns(t_ns)
-            self.transforms.buffer.set_transform(restamped, "replay")
+            self.transforms.set_transform(restamped, "replay")

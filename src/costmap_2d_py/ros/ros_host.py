@@ -284,6 +284,39 @@ def set_transforms_from_bytes(set_transform, buf, authority, scratch):
     return count
 
 
+class CountingBuffer(tf2_ros.Buffer):
+    """A tf2_ros.Buffer that counts the changes made to it: `generation`
+    grows with every set_transform, set_transform_static and clear, once
+    the change is in. The buffer a RosHost makes (a buffer handed in has no
+    count): a check that failed at one generation fails again until the
+    generation moves (Host.transform_generation)."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._generation_lock = threading.Lock()
+        self.generation = 0
+
+    def _changed(self):
+        # under a lock: /tf and /tf_static feed from two threads, and a count
+        # that lost an increment could come back to a value already seen
+        with self._generation_lock:
+            self.generation += 1
+
+    def set_transform(self, transform, authority):
+        result = super().set_transform(transform, authority)
+        self._changed()
+        return result
+
+    def set_transform_static(self, transform, authority):
+        result = super().set_transform_static(transform, authority)
+        self._changed()
+        return result
+
+    def clear(self):
+        super().clear()
+        self._changed()
+
+
 class WireTransformListener:
     """tf2_ros.TransformListener from the bytes: /tf and /tf_static
     subscribed raw, each TFMessage fed to `buffer` by set_transforms_from_bytes."""
@@ -512,10 +545,16 @@ class RosHost(Host):
         shared = self._shared
         with shared.lock:
             if shared.tf_buffer is None:
-                shared.tf_buffer = tf2_ros.Buffer(rospy.Duration(shared.cache_time_s))
+                shared.tf_buffer = CountingBuffer(rospy.Duration(shared.cache_time_s))
             if shared.tf_listener is None and shared.make_listener:
                 shared.tf_listener = WireTransformListener(shared.tf_buffer, self)
         return shared.tf_buffer
+
+    def transform_generation(self):
+        """Host.transform_generation: the count of the buffer this host made
+        (None for a buffer handed in, which its owner feeds unseen)."""
+        buffer = self._shared.tf_buffer
+        return buffer.generation if isinstance(buffer, CountingBuffer) else None
 
     def _buffer(self):
         # the buffer once made (every lookup of every cycle), else the property that makes it
