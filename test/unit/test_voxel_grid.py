@@ -423,9 +423,86 @@ def test_clearing_lines_with_the_2d_update_deferred_gives_the_per_voxel_update()
         count = 0
         for line in lines:
             count = kernels._walk_line(data_b, costmap_b, size_x, *line, 40, kernels.ACTION_CLEAR_DEFERRED,
-                                       unknown_threshold, mark_threshold, 0, 255, 0, seen, crossed, count)
+                                       unknown_threshold, mark_threshold, 0, 255, 0, seen, crossed, count,
+                                       NO_DONE_TABLE)
         assert np.array_equal(data_a, data_b)
         assert len(set(crossed[:count].tolist())) == count  # each column listed once
         for offset in crossed[:count]:
             kernels._column_to_map(data_b, costmap_b, offset, unknown_threshold, mark_threshold, 0, 255)
         assert np.array_equal(costmap_a, costmap_b)
+
+
+NO_DONE_TABLE = np.zeros(0, dtype=np.int32)
+
+
+def test_a_walk_already_made_is_skipped_and_changes_nothing():
+    # many lines from one start to few end voxels (a dense cloud): with the
+    # done table the repeated walks are skipped, and data, costmap and the
+    # crossed columns are what walking every line gives
+    from costmap_2d_py.kernels import voxel as kernels
+
+    rng = np.random.default_rng(29)
+    size_x, size_y, size_z = 30, 20, 10
+    for trial in range(30):
+        start = rng.integers(0, 2 ** 32, size_x * size_y, dtype=np.uint64).astype(np.uint32)
+        costmap_start = rng.integers(0, 256, size_x * size_y).astype(np.uint8)
+        origin = rng.uniform(0, [size_x, size_y, size_z])
+        ends = rng.uniform(0, [size_x, size_y, size_z], (12, 3))
+        # 400 lines to points inside those 12 end voxels: same cell, other fractions
+        lines = [(*origin, *(np.floor(ends[k]) + rng.uniform(0, 1, 3))) for k in rng.integers(0, 12, 400)]
+        max_length = int(rng.integers(3, 40))
+        results = []
+        for done in (NO_DONE_TABLE, np.zeros(size_x * size_y * 16, dtype=np.int32)):
+            data, costmap = start.copy(), costmap_start.copy()
+            seen = np.zeros(size_x * size_y, dtype=np.uint8)
+            crossed = np.empty(size_x * size_y, dtype=np.int64)
+            count = 0
+            for line in lines:
+                if kernels.line_in_grid(size_x, size_y, size_z, *line):
+                    count = kernels._walk_line(data, costmap, size_x, *line, max_length,
+                                               kernels.ACTION_CLEAR_DEFERRED, 15, 0, 0, 255, 0, seen, crossed,
+                                               count, done)
+            results.append((data, costmap, sorted(crossed[:count].tolist()), done))
+        (data_a, costmap_a, crossed_a, _), (data_b, costmap_b, crossed_b, done) = results
+        assert np.array_equal(data_a, data_b) and np.array_equal(costmap_a, costmap_b) and crossed_a == crossed_b
+        assert 0 < np.count_nonzero(done) <= 12
+
+
+def test_clearing_a_dense_cloud_gives_what_clearing_it_in_small_parts_gives():
+    # clear_observation remembers the walks made when the cloud has more
+    # points than a quarter of the voxels; parts below that walk every ray.
+    # Clearing is the same whatever the order and however often, so the
+    # parts one after another must leave the same grids, bounds and ends.
+    from costmap_2d_py.kernels import voxel as kernels
+
+    rng = np.random.default_rng(31)
+    size_x, size_y, size_z = 24, 20, 10
+    n_voxels = size_x * size_y * 16
+    for trial in range(6):
+        data0 = rng.integers(0, 2 ** 32, size_x * size_y, dtype=np.uint64).astype(np.uint32)
+        costmap0 = rng.integers(0, 256, size_x * size_y).astype(np.uint8)
+        # a camera's cloud: points on a few surfaces, many per voxel at 0.05 m
+        n = n_voxels // 4 + 500
+        patches = rng.uniform([0.1, 0.1, 0.0], [1.1, 0.9, 1.8], (20, 3))
+        cloud = (patches[rng.integers(0, 20, n)] + rng.normal(0, 0.03, (n, 3))).astype(np.float32)
+        args = (0.6, 0.5, 0.4, 0.0, 0.0, 0.0, 0.05, 0.2, size_x * 0.05, size_y * 0.05, 1.9, 15, 0, 0, 255, 3.0, 60)
+        bounds = (1e30, 1e30, -1e30, -1e30)
+
+        def clear(data, costmap, part, bounds):
+            ends = np.empty((part.shape[0], 3), dtype=np.float64)
+            *bounds, traced = kernels.clear_observation(data, costmap, size_x, size_y, size_z, part, *args,
+                                                        *bounds, ends)
+            return tuple(bounds), ends[:traced]
+
+        data_a, costmap_a = data0.copy(), costmap0.copy()
+        bounds_a, ends_a = clear(data_a, costmap_a, cloud, bounds)
+        data_b, costmap_b = data0.copy(), costmap0.copy()
+        bounds_b, ends_b = bounds, []
+        step = n_voxels // 4 - 1  # each part below the threshold
+        for first in range(0, n, step):
+            bounds_b, ends = clear(data_b, costmap_b, cloud[first:first + step], bounds_b)
+            ends_b.append(ends)
+        assert np.array_equal(data_a, data_b) and np.array_equal(costmap_a, costmap_b)
+        assert bounds_a == bounds_b
+        assert np.array_equal(ends_a, np.concatenate(ends_b))
+        assert not np.array_equal(data_a, data0)  # something was cleared

@@ -234,12 +234,13 @@ def raytrace_line(data, costmap, size_x, x0, y0, z0, x1, y1, z1, max_length, act
     or ACTION_CLEAR_IN_MAP."""
     _walk_line(data, costmap, size_x, x0, y0, z0, x1, y1, z1, max_length, action, unknown_threshold,
                mark_threshold, free_cost, unknown_cost, min_length, np.zeros(0, dtype=np.uint8),
-               np.zeros(0, dtype=np.int64), np.int64(0))
+               np.zeros(0, dtype=np.int64), np.int64(0), np.zeros(0, dtype=np.int32))
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _walk_line(data, costmap, size_x, x0, y0, z0, x1, y1, z1, max_length, action,
-               unknown_threshold, mark_threshold, free_cost, unknown_cost, min_length, seen, crossed, n_crossed):
+               unknown_threshold, mark_threshold, free_cost, unknown_cost, min_length, seen, crossed, n_crossed,
+               done):
     """Walk the 3D Bresenham line from cell (x0, y0, z0) to (x1, y1, z1)
     (fractional cell coordinates, already checked with `line_in_grid`) and
     apply `action` to every voxel on it, the start and the last one included.
@@ -259,6 +260,13 @@ def _walk_line(data, costmap, size_x, x0, y0, z0, x1, y1, z1, max_length, action
     ACTION_CLEAR_DEFERRED appends each column first crossed (seen[offset]
     still 0) to `crossed` from index n_crossed on; returns the new count
     (the other actions return n_crossed unchanged).
+
+    done: empty, or a table of size_x * size_y * 16 entries for a batch of
+    lines that all start at (x0, y0, z0) with min_length 0. The walk is set
+    by the start cell, the end cell and the step count alone, and every
+    action gives the same voxels the same result when applied again; so a
+    line whose end voxel's entry holds its step count + 1 is skipped, and
+    otherwise its entry is set to that.
     """
     dist = math.sqrt((x0 - x1) * (x0 - x1) + (y0 - y1) * (y0 - y1) + (z0 - z1) * (z0 - z1))
     if min_length > 0:
@@ -314,6 +322,11 @@ def _walk_line(data, costmap, size_x, x0, y0, z0, x1, y1, z1, max_length, action
     steps = np.int64(scaled) if scaled < 4294967296.0 else np.int64(UINT_MAX)
     if steps > abs_da:
         steps = abs_da
+    if done.shape[0] != 0:
+        end_voxel = ((np.int64(y1) * size_x + np.int64(x1)) << 4) | np.int64(z1)
+        if done[end_voxel] == steps + 1:
+            return n_crossed
+        done[end_voxel] = steps + 1
 
     for _ in range(steps):
         n_crossed = _visit(action, data, costmap, offset, z_mask, unknown_threshold, mark_threshold, free_cost,
@@ -461,6 +474,13 @@ def clear_observation(data, costmap, size_x, size_y, size_z, cloud, ox, oy, oz,
     crossed = np.empty(size_x * size_y, dtype=np.int64)
     # int64, not the literal 0: a literal would compile _walk_line and _visit twice
     n_crossed = np.int64(0)
+    # A dense cloud sends many rays to one end voxel, and each such ray walks
+    # the voxels the first one did (see _walk_line's `done`): with more points
+    # than a quarter of the voxels, remember the walks made. Lines that start
+    # min_length along differ ray by ray, so not with raytrace_min_range.
+    n_voxels = size_x * size_y * 16
+    dedupe = cell_raytrace_min_range <= 0 and cloud.shape[0] * 4 >= n_voxels
+    done = np.zeros(n_voxels if dedupe else 0, dtype=np.int32)
     for i in range(cloud.shape[0]):
         wpx = np.float64(cloud[i, 0])
         wpy = np.float64(cloud[i, 1])
@@ -500,7 +520,7 @@ def clear_observation(data, costmap, size_x, size_y, size_z, cloud, ox, oy, oz,
         if line_in_grid(size_x, size_y, size_z, sensor_x, sensor_y, sensor_z, point_x, point_y, point_z):
             n_crossed = _walk_line(data, costmap, size_x, sensor_x, sensor_y, sensor_z, point_x, point_y, point_z,
                                    cell_raytrace_range, ACTION_CLEAR_DEFERRED, unknown_threshold, mark_threshold,
-                                   free_cost, unknown_cost, cell_raytrace_min_range, seen, crossed, n_crossed)
+                                   free_cost, unknown_cost, cell_raytrace_min_range, seen, crossed, n_crossed, done)
 
         # updateRaytraceBounds: the ray's end, no further than raytrace_range.
         dx = wpx - ox
