@@ -400,6 +400,12 @@ def test_the_constant_time_bit_count_and_threshold_match_the_counting_loop():
                 (value, threshold)
 
 
+def _random_columns_and_costs(rng, cells):
+    """Random voxel columns (uint32) and 2D costs (uint8) for `cells` cells."""
+    return (rng.integers(0, 2 ** 32, cells, dtype=np.uint64).astype(np.uint32),
+            rng.integers(0, 256, cells).astype(np.uint8))
+
+
 def test_clearing_lines_with_the_2d_update_deferred_gives_the_per_voxel_update():
     # clear_observation sets each crossed column's 2D cell once, after all its rays;
     # the reference sets it at every voxel cleared: same data, same costmap
@@ -408,8 +414,7 @@ def test_clearing_lines_with_the_2d_update_deferred_gives_the_per_voxel_update()
     rng = np.random.default_rng(23)
     size_x, size_y, size_z = 30, 20, 10
     for _ in range(40):
-        start = rng.integers(0, 2 ** 32, size_x * size_y, dtype=np.uint64).astype(np.uint32)
-        costmap_start = rng.integers(0, 256, size_x * size_y).astype(np.uint8)
+        start, costmap_start = _random_columns_and_costs(rng, size_x * size_y)
         unknown_threshold, mark_threshold = int(rng.integers(0, 17)), int(rng.integers(0, 4))
         lines = [(*rng.uniform(0, [size_x, size_y, size_z]), *rng.uniform(0, [size_x, size_y, size_z]))
                  for _ in range(25)]
@@ -444,8 +449,7 @@ def test_a_walk_already_made_is_skipped_and_changes_nothing():
     rng = np.random.default_rng(29)
     size_x, size_y, size_z = 30, 20, 10
     for trial in range(30):
-        start = rng.integers(0, 2 ** 32, size_x * size_y, dtype=np.uint64).astype(np.uint32)
-        costmap_start = rng.integers(0, 256, size_x * size_y).astype(np.uint8)
+        start, costmap_start = _random_columns_and_costs(rng, size_x * size_y)
         origin = rng.uniform(0, [size_x, size_y, size_z])
         ends = rng.uniform(0, [size_x, size_y, size_z], (12, 3))
         # 400 lines to points inside those 12 end voxels: same cell, other fractions
@@ -479,8 +483,7 @@ def test_clearing_a_dense_cloud_gives_what_clearing_it_in_small_parts_gives():
     size_x, size_y, size_z = 24, 20, 10
     n_voxels = size_x * size_y * 16
     for trial in range(6):
-        data0 = rng.integers(0, 2 ** 32, size_x * size_y, dtype=np.uint64).astype(np.uint32)
-        costmap0 = rng.integers(0, 256, size_x * size_y).astype(np.uint8)
+        data0, costmap0 = _random_columns_and_costs(rng, size_x * size_y)
         # a camera's cloud: points on a few surfaces, many per voxel at 0.05 m
         n = n_voxels // 4 + 500
         patches = rng.uniform([0.1, 0.1, 0.0], [1.1, 0.9, 1.8], (20, 3))
