@@ -413,6 +413,13 @@ class ThrottledLogger:
         self._last = {}
         self._lock = threading.Lock()
 
+    def is_due(self, key, period):
+        """Whether should_emit(key, period) would say True now (nothing recorded)."""
+        now = self._clock()
+        with self._lock:
+            last = self._last.get(key)
+        return last is None or not 0.0 <= now - last < period
+
     def should_emit(self, key, period):
         now = self._clock()
         with self._lock:
@@ -535,6 +542,12 @@ class Host:
             raise ValueError("log_throttle: a text built on demand needs a key")
         if self._throttle().should_emit(key if key is not None else (level, text), period):
             self.log(level, text() if callable(text) else text)
+
+    def throttle_due(self, period, key):
+        """Whether a log_throttle with `key` and `period` would emit a line
+        now (nothing is recorded): a note whose facts cost something to
+        gather can skip gathering them while it would be throttled away."""
+        return self._throttle().is_due(key, period)
 
     def warn_throttle(self, period, text, key=None):
         self.log_throttle(period, "warn", text, key)

@@ -824,6 +824,34 @@ def test_no_return_readings_are_kept_and_named_once_a_minute():
     ]
 
 
+def test_no_return_readings_are_counted_only_when_the_line_is_due(monkeypatch):
+    """The count (a pass over the ranges) is made only when the once-a-minute
+    line could be written; a scan with nothing to say leaves the minute open."""
+    from costmap_2d_py.layers import obstacle_layer
+
+    counted = []
+    real_count = obstacle_layer._kernels.count_no_return
+    monkeypatch.setattr(obstacle_layer._kernels, "count_no_return",
+                        lambda *args: counted.append(1) or real_count(*args))
+    node, layers, olayer = make_sensor_layer({"laser": LASER})
+
+    def notes():
+        return [text for level, text in node.root.logs if level == "info" and "give no point" in text]
+
+    node.root.publish("/scan", make_scan([1.0, 2.0], stamp=10.0))  # every reading gives a point
+    assert len(counted) == 1 and notes() == []
+    node.root.publish("/scan", make_scan([1.0, float("nan")], stamp=10.0))  # the minute is still open
+    assert len(counted) == 2 and len(notes()) == 1
+    for k in range(5):  # within the minute: no count at all
+        node.root.set_time(10.0 + 10 * k)
+        node.root.publish("/scan", make_scan([1.0, float("nan")], stamp=10.0 + 10 * k))
+    assert len(counted) == 2 and len(notes()) == 1
+    node.root.set_time(70.5)
+    node.root.publish("/scan", make_scan([1.0, float("nan")], stamp=70.5))
+    assert len(counted) == 3 and len(notes()) == 2
+    assert all(len(buffer.get_observations()) == 1 for buffer in olayer.observation_buffers)
+
+
 # -- Nav2's obstacle_min_range / raytrace_min_range ------------------------------------------------
 def test_obstacle_min_range_keeps_near_points_from_marking():
     node, layers, olayer = make_grid_layer()

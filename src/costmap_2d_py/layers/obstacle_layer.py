@@ -381,6 +381,9 @@ class ObstacleLayer(CostmapLayer):
         """NaN, inf and out-of-range readings are valid (REP 117) and, as in
         the reference, mark and clear nothing; say so at most once a minute
         per source, so a user whose sensor leaves no trace learns why."""
+        key = (self.name, source, "no_return")
+        if not self.host.throttle_due(60.0, key):
+            return  # the line would be throttled away: no need to count
         ranges = np.ascontiguousarray(message.ranges, dtype=np.float32)
         if ranges.size == 0:
             return
@@ -395,7 +398,7 @@ class ObstacleLayer(CostmapLayer):
             "range_min %d, at or above range_max %d)%s; they neither mark nor clear"
             % (self.name, source, unused, ranges.size, nan, pos_inf, neg_inf, below, at_or_above,
                "; +inf is taken as range_max (inf_is_valid)" if inf_is_valid else ""),
-            key=(self.name, source, "no_return"))
+            key=key)
 
     def laser_scan_callback(self, message, buffer):
         """A LaserScan that passed the transform wait: project it, buffer it."""
