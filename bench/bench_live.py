@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The live node on the wire: every shared conformance case played through `rosrun costmap_2d_py node`.
 
-    /usr/bin/python3 bench/bench_live.py [--shared DIR] [--runs 2] [--only local_laser,...] [--json OUT.json]
+    /usr/bin/python3 bench/bench_live.py [--shared DIR] [--runs 2] [--only local_laser,...] [--cold] [--json OUT.json]
 
 For each case folder in <shared>/conformance/cases (default shared: ../shared
 from the repository root or from the main checkout of a git worktree, or
@@ -16,6 +16,11 @@ published stream against the golden ones ("identical" column).
 
 Rows: CPU per tick median (p95 beside it; the median over the runs of
 each run's median, spread = the runs' medians), start-up CPU, peak RSS.
+With --cold, one more run per case with NUMBA_CACHE_DIR pointed at a new,
+empty folder (every kernel compiles, at start-up or when the first message
+that needs it arrives): its node CPU from start to the end of playback,
+which holds every compile (and the playback's own few tenths of a second),
+against issue 10's 10 s.
 A missing shared folder is said plainly and gives no rows (exit status 0:
 the other suites still run). Runs go to build/bench/live/<case>/<k>/.
 """
@@ -23,14 +28,18 @@ the other suites still run). Runs go to build/bench/live/<case>/<k>/.
 import argparse
 import json
 import os
+import shutil
 import subprocess
 import sys
+import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import common  # noqa: E402
 
 NODE_CMD = "rosrun costmap_2d_py node"
 TICK_BUDGET = ("ratio", 0.8)  # issue 10: <= 0.8x the C++ node's CPU per tick
+RSS_BUDGET = ("max", 150.0)  # issue 10: peak RSS <= 150 MB on the small cases
+COLD_BUDGET = ("max", 10.0)  # issue 10: cold start (empty numba cache) <= 10 s CPU
 
 
 def _main_checkout():
@@ -55,13 +64,16 @@ def shared_dir(option):
     return None
 
 
-def run_case(shared, case, out_dir, setup):
-    """Play `case` once into the live node; (timing dict, identical bool or None, log path)."""
+def run_case(shared, case, out_dir, setup, numba_cache_dir=None):
+    """Play `case` once into the live node (with numba's cache in
+    `numba_cache_dir` when given); (timing dict, identical bool or None, log path)."""
     conformance = os.path.join(shared, "conformance")
     log_path = out_dir + ".log"
     os.makedirs(os.path.dirname(out_dir), exist_ok=True)
     env = dict(os.environ)
     env.setdefault("ROS_HOSTNAME", "127.0.0.1")
+    if numba_cache_dir is not None:
+        env["NUMBA_CACHE_DIR"] = numba_cache_dir
     cmd = ["/usr/bin/python3", os.path.join(conformance, "run_scenario.py"), os.path.join(conformance, "cases", case),
            "--out", out_dir, "--node-cmd", NODE_CMD, "--setup", setup]
     with open(log_path, "w") as log:
@@ -78,6 +90,28 @@ def run_case(shared, case, out_dir, setup):
             identical = subprocess.call(["/usr/bin/python3", os.path.join(conformance, "compare_outputs.py"), golden,
                                          out_dir], stdout=out, stderr=subprocess.STDOUT) == 0
     return timing, identical, log_path
+
+
+def cold_row(shared, case, setup):
+    """One run from a new, empty numba cache: the node's CPU to the end of playback."""
+    cache_dir = tempfile.mkdtemp(prefix="bench_live_cold_")
+    try:
+        out_dir = os.path.join(common.REPO, "build", "bench", "live", case, "cold")
+        timing, identical, log_path = run_case(shared, case, out_dir, setup, numba_cache_dir=cache_dir)
+    finally:
+        shutil.rmtree(cache_dir, ignore_errors=True)
+    if timing is None:
+        common.progress("%s cold run FAILED (see %s)" % (case, log_path))
+        return common.row("live", "%s cold start: FAILED" % case, [])
+    cpu = timing.get("node_cpu_s", {})
+    common.progress("%s cold run: node CPU %.2f s (start-up %.2f s), peak RSS %.0f MB, %s"
+                    % (case, cpu.get("total_at_end"), cpu.get("startup"), timing.get("node_peak_rss_mb"),
+                       "identical" if identical else "DIFFERENT from golden"))
+    return common.row("live", "%s cold start CPU (empty numba cache)" % case, [cpu.get("total_at_end")],
+                      unit="s", metric="cpu", budget=COLD_BUDGET,
+                      notes="node CPU from start to the end of playback, every compile in it; start-up %.2f s; "
+                            "peak RSS %.0f MB; %s" % (cpu.get("startup"), timing.get("node_peak_rss_mb"),
+                                                     "identical to golden" if identical else "DIFFERENT from golden"))
 
 
 def golden_timing(shared, case):
@@ -99,6 +133,8 @@ def main(argv=None):
     parser.add_argument("--runs", type=int, default=2, help="runs per case (medians over them)")
     parser.add_argument("--only", default=None, help="comma-separated case names")
     parser.add_argument("--setup", default=os.path.join(common.REPO, "build", "ws", "devel", "setup.bash"))
+    parser.add_argument("--cold", action="store_true",
+                        help="one more run per case from an empty numba cache (cold start CPU)")
     parser.add_argument("--json", default=None)
     args = parser.parse_args(argv)
 
@@ -148,8 +184,10 @@ def main(argv=None):
         rows.append(tick)
         rows.append(common.row("live", "%s start-up CPU" % case, startups, unit="s", metric="cpu",
                                cpp=(golden or {}).get("node_cpu_s", {}).get("startup")))
-        rows.append(common.row("live", "%s peak RSS" % case, rss, unit="MB", metric="rss",
+        rows.append(common.row("live", "%s peak RSS" % case, rss, unit="MB", metric="rss", budget=RSS_BUDGET,
                                cpp=(golden or {}).get("node_peak_rss_mb")))
+        if args.cold:
+            rows.append(cold_row(shared, case, args.setup))
     common.emit(rows, ["--json", args.json] if args.json else [], "live node, shared conformance cases")
     return 0
 

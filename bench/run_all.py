@@ -30,7 +30,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import common  # noqa: E402
 
 SUITES = (
-    ("live", "bench_live.py", [], ["--runs", "1"]),
+    ("live", "bench_live.py", ["--cold"], ["--runs", "1"]),
     ("kernels", "bench_kernels.py", [], ["--repeats", "3"]),
     ("cycles", "bench_cycles.py", [], ["--repeats", "2"]),
     ("node", "bench_node.py", [], ["--warm-runs", "2"]),
