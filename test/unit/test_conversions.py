@@ -506,3 +506,49 @@ def test_every_packer_frames_its_bytes_after_their_length_as_tcpros_sends_them()
         plain = bytes(pack(9, light))
         framed = bytes(pack(9, light, framed=True))
         assert framed == struct.pack("<I", len(plain)) + plain, type_name
+
+
+def test_a_publishers_grid_update_is_framed_in_its_own_buffer_without_a_copy():
+    import struct
+
+    from costmap_2d_py.ros import publisher
+    from costmap_2d_py.ros.publisher import COST_TRANSLATION_TABLE
+
+    rng = np.random.default_rng(8)
+    costs = rng.integers(0, 256, (1200, 1300), dtype=np.uint8)  # a 1.2 MB window: over the one-copy threshold
+    pack = conversions.LIGHT_PACKERS["map_msgs/OccupancyGridUpdate"]
+    for frame_id in ("map", "a/much/longer/frame_id_\u00e9"):
+        data = publisher.translate_grid_window(costs, 30, 20, 1250, 1100, publisher.frame_headroom(frame_id))
+        assert np.array_equal(data.reshape(1100, 1250), np.take(COST_TRANSLATION_TABLE, costs[20:1120, 30:1280]))
+        update = publisher.make_occupancy_grid_update(frame_id, 12.5, 30, 20, 1250, 1100, data)
+        plain = _serialized(conversions.update_to_message(update), 4)
+        update.spare_headroom = True
+        framed = pack(4, update, framed=True)
+        assert bytes(framed) == struct.pack("<I", len(plain)) + plain
+        assert np.shares_memory(np.frombuffer(framed, dtype=np.uint8), data)  # the values were not copied
+        # a second publish of the same update numbers it anew, the values untouched
+        again = pack(5, update, framed=True)
+        assert bytes(again) == struct.pack("<I", len(plain)) + _serialized(conversions.update_to_message(update), 5)
+        assert bytes(pack(4, update)) == plain  # unframed: the usual copy
+
+
+def test_bytes_before_an_update_are_never_written_unless_said_spare():
+    import struct
+
+    from costmap_2d_py.ros import publisher
+
+    buffer = np.full(200 + 1100 * 1100, 77, dtype=np.uint8)
+    data = buffer[200:].view(np.int8)  # laid out as a publisher's update, but nobody said the room is free
+    data[:] = 5
+    update = publisher.make_occupancy_grid_update("map", 3.5, 0, 0, 1100, 1100, data)
+    framed = conversions.LIGHT_PACKERS["map_msgs/OccupancyGridUpdate"](9, update, framed=True)
+    assert not np.shares_memory(np.frombuffer(framed, dtype=np.uint8), data)
+    assert np.all(buffer[:200] == 77)
+    plain = _serialized(conversions.update_to_message(update), 9)
+    assert bytes(framed) == struct.pack("<I", len(plain)) + plain
+    # said spare, but the data does not end its buffer (or has no room): copied as well
+    short = buffer[200:-10].view(np.int8)
+    update = publisher.make_occupancy_grid_update("map", 3.5, 0, 0, 1100, 1100 - 1, short[:1100 * 1099])
+    update.spare_headroom = True
+    framed = conversions.LIGHT_PACKERS["map_msgs/OccupancyGridUpdate"](9, update, framed=True)
+    assert not np.shares_memory(np.frombuffer(framed, dtype=np.uint8), buffer) and np.all(buffer[:200] == 77)

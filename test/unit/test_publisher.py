@@ -278,6 +278,13 @@ def test_window_beyond_the_grid_is_clipped():
     update = topics.updates[-1]
     assert (update.x, update.y, update.width, update.height) == (8, 6, 2, 2)
     assert update.data.size == 4
+    # the values end a buffer whose first bytes are free for a transport's
+    # header (TCPROS length, header, window, array length: 40 + frame id)
+    assert update.spare_headroom is True
+    base = update.data.base
+    assert base.dtype == np.uint8 and base.nbytes == update.data.nbytes + pub_mod.frame_headroom("map")
+    assert pub_mod.frame_headroom("map") >= 40 + len("map")
+    assert np.shares_memory(base[-update.data.size:], update.data)
 
 
 # -- exact costs (costmap_raw, costmap_raw_updates) --------------------------------

@@ -182,18 +182,43 @@ def _header_bytes(seq, frame_id, stamp):
 _ONE_COPY_BYTES = 1 << 20
 
 
-def _prefix_and_array(prefix, data, framed=False, tail=b"", count=None):
+def _frame_in_headroom(head, data):
+    """The frame `head` + data's bytes without copying data, when data is the
+    end of a buffer (its numpy base: flat uint8, C-contiguous) with room
+    for `head` just before it: head is written into that room and a
+    memoryview of head and data returned. None when data is not laid out
+    so. Only for a message whose maker says that room is spare (the
+    publisher's grid updates: publisher.translate_grid_window)."""
+    base = data.base
+    if (not isinstance(base, np.ndarray) or base.dtype != np.uint8 or base.ndim != 1
+            or not base.flags.c_contiguous or not data.flags.c_contiguous):
+        return None
+    start = data.__array_interface__["data"][0] - base.__array_interface__["data"][0]
+    begin = start - len(head)
+    if begin < 0 or start + data.nbytes != base.nbytes:
+        return None
+    base[begin:start] = np.frombuffer(head, dtype=np.uint8)
+    return memoryview(base)[begin:]
+
+
+def _prefix_and_array(prefix, data, framed=False, tail=b"", count=None, spare_headroom=False):
     """prefix, then data as an array prefixed with its length (`count`
     elements, default data.size; a polygon counts its points), then tail; framed: all
     of it after its own length, as TCPROS sends a message (then the
     publisher sends these bytes as they are). A large array is copied once,
-    into one buffer (a 4000 x 4000 grid is 16 MB: every copy counts); a
-    small one goes the way that costs fewer Python steps."""
+    into one buffer (a 4000 x 4000 grid is 16 MB: every copy counts), or not
+    at all when spare_headroom says the bytes before it in its buffer are
+    free for the rest of the frame (see _frame_in_headroom); a small one
+    goes the way that costs fewer Python steps."""
     size = len(prefix) + 4 + data.nbytes + len(tail)
     lead = _U32.pack(size) if framed else b""
     length = _U32.pack(data.size if count is None else count)
     if data.nbytes < _ONE_COPY_BYTES:
         return b"".join((lead, prefix, length, data.tobytes(), tail))
+    if framed and spare_headroom and not tail:
+        frame = _frame_in_headroom(lead + prefix + length, data)
+        if frame is not None:
+            return frame
     start = len(lead) + len(prefix)
     out = bytearray(len(lead) + size)
     out[:start + 4] = lead + prefix + length
@@ -226,7 +251,7 @@ def grid_update_bytes(seq, update, framed=False):
     data = _int8_flat(update.data, width * height, "OccupancyGridUpdate.data")
     return _prefix_and_array(
         _header_bytes(seq, update.header.frame_id, update.header.stamp) + _GRID_WINDOW.pack(int(update.x), int(update.y), width, height),
-        data, framed)
+        data, framed, spare_headroom=getattr(update, "spare_headroom", False))
 
 
 def light_polygon_points(light):

@@ -84,15 +84,26 @@ def translate_costs(costs):
     return out
 
 
-def translate_grid_window(grid, x0, y0, width, height):
+def translate_grid_window(grid, x0, y0, width, height, headroom=0):
     """The occupancy values of grid[y0:y0 + height, x0:x0 + width] (grid:
     uint8, C-contiguous (size_y, size_x)), flat int8, a new array; read in
-    place, without a copy of the window."""
-    out = np.empty(width * height, dtype=np.int8)
+    place, without a copy of the window. headroom: spare bytes left before
+    the values in the same buffer (the array's base), in which a transport
+    can put its header and send header and values as one frame without
+    copying them (the ROS packers do: conversions._frame_in_headroom)."""
+    buffer = np.empty(headroom + width * height, dtype=np.uint8)
+    out = buffer[headroom:].view(np.int8)
     if out.size:
         size_x = grid.shape[1]
         translate_window(grid.reshape(-1), size_x, y0 * size_x + x0, height, width, COST_TRANSLATION_TABLE, out)
     return out
+
+
+def frame_headroom(frame_id):
+    """The room a grid update's values leave before them: enough for
+    TCPROS's length and map_msgs/OccupancyGridUpdate's header, window and
+    array length (40 bytes and the frame id), with some to spare."""
+    return 64 + len(frame_id.encode("utf-8"))
 
 
 def make_header(frame_id, stamp):
@@ -260,8 +271,12 @@ class Costmap2DPublisher:
     def _prepare_update(self):
         with self._mutex():
             x0, y0, width, height, _ = self._window_cells()
-            data = translate_grid_window(self.costmap.costmap, x0, y0, width, height)
-        return make_occupancy_grid_update(self.global_frame, self.host.now(), x0, y0, width, height, data)
+            data = translate_grid_window(self.costmap.costmap, x0, y0, width, height,
+                                         frame_headroom(self.global_frame))
+        update = make_occupancy_grid_update(self.global_frame, self.host.now(), x0, y0, width, height, data)
+        # the bytes before data in its buffer are free: a ROS packer frames the update there
+        update.spare_headroom = True
+        return update
 
     def _prepare_costmap_update(self):
         with self._mutex():
