@@ -552,3 +552,20 @@ def test_bytes_before_an_update_are_never_written_unless_said_spare():
     update.spare_headroom = True
     framed = conversions.LIGHT_PACKERS["map_msgs/OccupancyGridUpdate"](9, update, framed=True)
     assert not np.shares_memory(np.frombuffer(framed, dtype=np.uint8), buffer) and np.all(buffer[:200] == 77)
+
+
+def test_a_publishers_full_grid_is_framed_in_its_own_buffer_without_a_copy():
+    import struct
+
+    from costmap_2d_py.costmap_2d import Costmap2D
+    from costmap_2d_py.host import InMemoryHost
+    from costmap_2d_py.ros import publisher
+
+    costmap = Costmap2D(1100, 1000, 0.05, -2.0, 3.0)
+    costmap.costmap[:] = np.random.default_rng(9).integers(0, 256, (1000, 1100), dtype=np.uint8)
+    grid = publisher.Costmap2DPublisher(InMemoryHost("/n"), costmap, "a_frame_id", "costmap").prepare_grid()
+    assert grid.spare_headroom is True
+    plain = _serialized(conversions.grid_to_message(grid), 6)
+    framed = conversions.LIGHT_PACKERS["nav_msgs/OccupancyGrid"](6, grid, framed=True)
+    assert bytes(framed) == struct.pack("<I", len(plain)) + plain
+    assert np.shares_memory(np.frombuffer(framed, dtype=np.uint8), grid.data)

@@ -188,7 +188,7 @@ def _frame_in_headroom(head, data):
     for `head` just before it: head is written into that room and a
     memoryview of head and data returned. None when data is not laid out
     so. Only for a message whose maker says that room is spare (the
-    publisher's grid updates: publisher.translate_grid_window)."""
+    publisher's grids and updates: publisher.translate_grid_window)."""
     base = data.base
     if (not isinstance(base, np.ndarray) or base.dtype != np.uint8 or base.ndim != 1
             or not base.flags.c_contiguous or not data.flags.c_contiguous):
@@ -241,7 +241,8 @@ def grid_bytes(seq, grid, framed=False):
     return _prefix_and_array(
         _header_bytes(seq, grid.header.frame_id, grid.header.stamp)
         + _GRID_INFO.pack(load.secs, load.nsecs, info.resolution, width, height, position.x, position.y, position.z,
-                          orientation.x, orientation.y, orientation.z, orientation.w), data, framed)
+                          orientation.x, orientation.y, orientation.z, orientation.w), data, framed,
+        spare_headroom=getattr(grid, "spare_headroom", False))
 
 
 def grid_update_bytes(seq, update, framed=False):

@@ -100,10 +100,12 @@ def translate_grid_window(grid, x0, y0, width, height, headroom=0):
 
 
 def frame_headroom(frame_id):
-    """The room a grid update's values leave before them: enough for
-    TCPROS's length and map_msgs/OccupancyGridUpdate's header, window and
-    array length (40 bytes and the frame id), with some to spare."""
-    return 64 + len(frame_id.encode("utf-8"))
+    """The room a grid's or an update's values leave before them: enough
+    for TCPROS's length and the message's fields before its data
+    (nav_msgs/OccupancyGrid: header, info and array length, 100 bytes and
+    the frame id; an OccupancyGridUpdate 40 and the frame id), with some
+    to spare."""
+    return 128 + len(frame_id.encode("utf-8"))
 
 
 def make_header(frame_id, stamp):
@@ -224,10 +226,12 @@ class Costmap2DPublisher:
             resolution = float(costmap.resolution)
             width, height = int(costmap.size_x), int(costmap.size_y)
             wx, wy = costmap.map_to_world(0, 0)
+            data = translate_grid_window(costmap.costmap, 0, 0, width, height, frame_headroom(self.global_frame))
             # origin = centre of cell (0, 0) less half a cell, in double as the reference
             grid = make_occupancy_grid(self.global_frame, self.host.now(), float(np.float32(resolution)), width,
-                                       height, wx - resolution / 2, wy - resolution / 2,
-                                       translate_costs(costmap.costmap).reshape(-1))
+                                       height, wx - resolution / 2, wy - resolution / 2, data)
+            # the bytes before data in its buffer are free: a ROS packer frames the grid there
+            grid.spare_headroom = True
             self._update_grid_params()
             self.grid = grid
         return grid
