@@ -199,3 +199,14 @@ def test_no_wake_is_lost_to_a_clock_racing_the_wait(sim_time):
         sender.join(10.0)
         assert done.is_set(), "wait %d missed its /clock" % k
     assert lean_clock._state.waiters == []
+
+
+def test_a_closed_clock_subscription_is_left_alone(sim_time):
+    class Closed(FakeSubscriberImpl):
+        def add_callback(self, cb, cb_args):
+            raise rospy.ROSException("subscriber [/clock] has been closed")
+
+    impl = Closed([(rospy.impl.simtime._set_rostime_clock_wrapper, None)])
+    assert lean_clock.install(types.SimpleNamespace(impl=impl)) is False
+    assert not lean_clock.installed()
+    assert impl.callbacks == [(rospy.impl.simtime._set_rostime_clock_wrapper, None)]

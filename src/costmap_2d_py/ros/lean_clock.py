@@ -120,7 +120,10 @@ def install(clock_sub=None):
     clock = _Clock(rospy.rostime.get_rostime_cond())
     impl = sub.impl
     # ours first, then rospy's off: no message passes with neither
-    impl.add_callback(clock.on_clock, None)
+    try:
+        impl.add_callback(clock.on_clock, None)
+    except rospy.ROSException:
+        return False  # the subscription is closed (rospy shutting down): rospy's waits stay as they are
     old = rospy.impl.simtime._set_rostime_clock_wrapper
     if any(cb is old and args is None for cb, args in impl.callbacks):
         impl.remove_callback(old, None)
