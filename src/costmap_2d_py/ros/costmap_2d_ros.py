@@ -723,11 +723,26 @@ def _footprint_problem(points):
     return None
 
 
+class _LightPolygon:
+    """polygon of a light PolygonStamped: xyz32, the (N, 3) float32 vertices
+    (a RosHost publication sends their bytes as they are), and points, the
+    same as objects with x, y, z (Python floats), built when first read."""
+
+    __slots__ = ("xyz32", "_points")
+
+    def __init__(self, xyz32):
+        self.xyz32 = xyz32
+        self._points = None
+
+    @property
+    def points(self):
+        if self._points is None:
+            self._points = [SimpleNamespace(x=px, y=py, z=pz) for px, py, pz in self.xyz32.tolist()]
+        return self._points
+
+
 def _polygon_stamped(frame_id, stamp, xyz32):
     """A light geometry_msgs/PolygonStamped: header.stamp in float seconds,
-    polygon.points with x, y, z (the float32 values, as Python floats), and
-    polygon.xyz32, the (N, 3) float32 array they came from (a RosHost
-    publication sends its bytes as they are)."""
-    points = [SimpleNamespace(x=px, y=py, z=pz) for px, py, pz in xyz32.tolist()]
+    polygon.xyz32 and polygon.points (see _LightPolygon)."""
     return SimpleNamespace(header=SimpleNamespace(seq=0, stamp=stamp, frame_id=frame_id),
-                           polygon=SimpleNamespace(points=points, xyz32=xyz32))
+                           polygon=_LightPolygon(xyz32))
