@@ -280,3 +280,33 @@ def test_transform_generation_only_for_the_buffer_the_host_made():
     counted = RosHost(tf_buffer=CountingBuffer(rospy.Duration(10.0), debug=False))
     counted._shared.tf_buffer.set_transform(_transform("odom", "base_link", 10), "test")
     assert counted.transform_generation() == 1
+
+
+def test_a_tf_message_counts_once_after_all_its_transforms_are_in(monkeypatch):
+    from costmap_2d_py.ros.ros_host import CountingBuffer, WireTransformListener
+
+    monkeypatch.setattr(rospy.rostime, "_rostime_initialized", True)
+    monkeypatch.setattr(rospy.rostime, "_rostime_current", rospy.Time(11, 0))
+
+    buffer = CountingBuffer(rospy.Duration(10.0), debug=False)
+    listener = WireTransformListener.__new__(WireTransformListener)  # no subscriptions: fed by hand
+    listener.buffer = buffer
+    listener._host = None
+    listener.last_update = rospy.Time(0)
+    listener.last_update_lock = threading.Lock()
+    listener._scratch = {False: (threading.Lock(), TransformStamped()), True: (threading.Lock(), TransformStamped())}
+    message = TFMessage([_transform("odom", "base_link", 10), _transform("base_link", "laser", 10)])
+    out = io.BytesIO()
+    message.serialize(out)
+    raw = rospy.AnyMsg()
+    raw._buff = out.getvalue()
+    raw._connection_header = {"type": "tf2_msgs/TFMessage", "callerid": "/test"}
+    seen = []
+    original = buffer._changed
+    buffer._changed = lambda: (seen.append(buffer.can_transform_core("odom", "laser", rospy.Time(10, 0))[0]),
+                               original())
+    listener._feed(raw, False)
+    assert seen == [True] and buffer.generation == 1  # once, with both transforms in
+    raw._buff = raw._buff[:-20]  # truncated: the first transform is kept, and counted
+    listener._feed(raw, False)
+    assert buffer.generation == 2

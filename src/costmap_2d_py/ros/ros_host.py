@@ -48,6 +48,7 @@ import genpy
 import rosgraph
 import rospy
 import rospy.impl.simtime
+import tf2_py
 import tf2_ros
 from geometry_msgs.msg import TransformStamped
 from roslib.message import get_message_class, get_service_class
@@ -316,6 +317,13 @@ class CountingBuffer(tf2_ros.Buffer):
         super().clear()
         self._changed()
 
+    def feeder(self, static):
+        """(set_transform, done) for a batch of transforms: tf2's own
+        set_transform (or set_transform_static), uncounted, and done() to
+        count the batch once, after its last transform is in."""
+        setter = tf2_py.BufferCore.set_transform_static if static else tf2_py.BufferCore.set_transform
+        return setter.__get__(self), self._changed
+
 
 class WireTransformListener:
     """tf2_ros.TransformListener from the bytes: /tf and /tf_static
@@ -362,13 +370,20 @@ class WireTransformListener:
         self.check_for_reset()
         who = header.get("callerid", "default_authority")
         lock, scratch = self._scratch[static]
-        set_transform = self.buffer.set_transform_static if static else self.buffer.set_transform
+        buffer = self.buffer
+        if isinstance(buffer, CountingBuffer):
+            set_transform, done = buffer.feeder(static)  # one count for the message
+        else:
+            set_transform, done = (buffer.set_transform_static if static else buffer.set_transform), None
         with lock:
             try:
                 set_transforms_from_bytes(set_transform, raw._buff, who, scratch)
             except (struct.error, IndexError, UnicodeDecodeError) as error:
                 self._drop(topic, "a malformed TFMessage from %s (%s); the transforms before it were kept"
                            % (who, error))
+            finally:
+                if done is not None:
+                    done()
 
     def _drop(self, topic, problem):
         if self._host is not None:
