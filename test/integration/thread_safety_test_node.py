@@ -27,6 +27,7 @@ still up at the end.
 import itertools
 import os
 import random
+import re
 import sys
 import threading
 import time
@@ -56,6 +57,31 @@ GEOMETRIES = [
 ]
 FOOTPRINT_STRINGS = ["[[0.2, 0.15], [-0.2, 0.15], [-0.2, -0.15], [0.2, -0.15]]",
                      "[[0.4, 0.0], [0.1, 0.3], [-0.3, 0.2], [-0.3, -0.2], [0.1, -0.3]]", "[]"]
+
+
+_TOOK = re.compile(r"missed its desired rate .* the loop actually took ([0-9.]+) seconds")
+_POSE_AGE = re.compile(r"Costmap2DROS transform timeout\. Current time: ([0-9.]+), global_pose stamp: ([0-9.]+)")
+STALL_S = 1.0
+
+
+def explained_by_a_stall(t, text, lines):
+    """A transform timeout that a stalled cycle explains. numba compiles a
+    kernel on its first use (from an empty cache, as in CI), holding the
+    GIL for up to a few seconds: the tf thread cannot take the transforms
+    that come meanwhile, and the cycle after it finds the pose as old as
+    the stall. The loop says so itself ("missed its desired rate ... took
+    N seconds", N >= STALL_S) within a second; the pose may be no older
+    than N + 0.5 s. Any other transform timeout is a failure."""
+    age = _POSE_AGE.search(text)
+    if age is None:
+        return False
+    pose_age = float(age.group(1)) - float(age.group(2))
+    for other_t, _, other in lines:
+        took = _TOOK.search(other)
+        if took and float(took.group(1)) >= STALL_S and abs(other_t - t) <= 1.0 \
+                and pose_age <= float(took.group(1)) + 0.5:
+            return True
+    return False
 
 
 def cells(geometry):
@@ -186,8 +212,9 @@ class ThreadSafetyTest(unittest.TestCase):
 
         bad = [(level, text) for _, level, text in self.rosout.all(("error", "fatal"))]
         self.assertEqual(bad, [], "the node logged errors")
-        warnings = [text for _, _, text in self.rosout.all(("warn",))
-                    if "missed its desired rate" not in text]
+        lines = self.rosout.all(("warn",))
+        warnings = [text for t, _, text in lines
+                    if "missed its desired rate" not in text and not explained_by_a_stall(t, text, lines)]
         self.assertEqual(warnings, [], "the node logged warnings")
         self.assertTrue(rosnode.rosnode_ping(NODE, max_count=1, verbose=False))
 
