@@ -413,18 +413,21 @@ class ThrottledLogger:
         self._last = {}
         self._lock = threading.Lock()
 
+    @staticmethod
+    def _due(last, now, period):
+        # never emitted, a period gone by, or the clock went back
+        return last is None or not 0.0 <= now - last < period
+
     def is_due(self, key, period):
         """Whether should_emit(key, period) would say True now (nothing recorded)."""
         now = self._clock()
         with self._lock:
-            last = self._last.get(key)
-        return last is None or not 0.0 <= now - last < period
+            return self._due(self._last.get(key), now, period)
 
     def should_emit(self, key, period):
         now = self._clock()
         with self._lock:
-            last = self._last.get(key)
-            if last is not None and 0.0 <= now - last < period:
+            if not self._due(self._last.get(key), now, period):
                 return False
             self._last[key] = now
             return True

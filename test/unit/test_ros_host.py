@@ -283,6 +283,7 @@ def test_transform_generation_only_for_the_buffer_the_host_made():
 
 
 def test_a_tf_message_counts_once_after_all_its_transforms_are_in(monkeypatch):
+    from costmap_2d_py.ros import ros_host
     from costmap_2d_py.ros.ros_host import CountingBuffer, WireTransformListener
 
     monkeypatch.setattr(rospy.rostime, "_rostime_initialized", True)
@@ -305,6 +306,7 @@ def test_a_tf_message_counts_once_after_all_its_transforms_are_in(monkeypatch):
     original = buffer._changed
     buffer._changed = lambda: (seen.append(buffer.can_transform_core("odom", "laser", rospy.Time(10, 0))[0]),
                                original())
+    listener._feeders = ros_host._feeders(buffer)  # made as __init__ makes them, with the spy in place
     listener._feed(raw, False)
     assert seen == [True] and buffer.generation == 1  # once, with both transforms in
     raw._buff = raw._buff[:-20]  # truncated: the first transform is kept, and counted

@@ -28,7 +28,7 @@ _NSEC_PER_SEC = 1000000000
 # how often a waiter looks at its stop event and at rospy's shutdown
 STOP_CHECK_S = 0.05
 
-# the one installed clock: (rospy's time condition, the waiters' list), or None
+# the one installed _Clock (rospy's time condition and the waiters), or None
 _state = None
 
 

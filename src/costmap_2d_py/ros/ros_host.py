@@ -325,12 +325,22 @@ class CountingBuffer(tf2_ros.Buffer):
         return setter.__get__(self), self._changed
 
 
+def _feeders(buffer):
+    """{static: (set_transform, done or None)} for feeding `buffer` a TFMessage
+    at a time: a CountingBuffer's uncounted setters and its count, once per
+    message; any other buffer's own setters."""
+    if isinstance(buffer, CountingBuffer):
+        return {static: buffer.feeder(static) for static in (False, True)}
+    return {False: (buffer.set_transform, None), True: (buffer.set_transform_static, None)}
+
+
 class WireTransformListener:
     """tf2_ros.TransformListener from the bytes: /tf and /tf_static
     subscribed raw, each TFMessage fed to `buffer` by set_transforms_from_bytes."""
 
     def __init__(self, buffer, host=None):
         self.buffer = buffer
+        self._feeders = _feeders(buffer)
         self._host = host
         self.last_update = rospy.Time.now()
         self.last_update_lock = threading.Lock()
@@ -370,11 +380,7 @@ class WireTransformListener:
         self.check_for_reset()
         who = header.get("callerid", "default_authority")
         lock, scratch = self._scratch[static]
-        buffer = self.buffer
-        if isinstance(buffer, CountingBuffer):
-            set_transform, done = buffer.feeder(static)  # one count for the message
-        else:
-            set_transform, done = (buffer.set_transform_static if static else buffer.set_transform), None
+        set_transform, done = self._feeders[static]  # a CountingBuffer counts the message once
         with lock:
             try:
                 set_transforms_from_bytes(set_transform, raw._buff, who, scratch)
