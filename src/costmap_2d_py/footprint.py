@@ -165,10 +165,8 @@ def transform_footprint_polygon(x, y, theta, footprint):
 def transform_footprint_xyz32(x, y, theta, footprint):
     """The footprint at pose (x, y, theta) as geometry_msgs/Point32 stores it:
     (N, 3) float32, z = 0 (its bytes are the polygon's on the wire)."""
-    placed = place_footprint(x, y, theta, footprint)[0]
-    out = np.zeros((placed.shape[0], 3), dtype=np.float32)
-    out[:, :2] = placed  # rounded to float32 as a Point32 stores it
-    return out
+    return _polygon_kernels.place_polygon_xyz32(float(x), float(y), math.cos(theta), math.sin(theta),
+                                                _footprint_points(footprint))
 
 
 def pad_footprint(footprint, padding):

@@ -532,6 +532,26 @@ def test_a_publishers_grid_update_is_framed_in_its_own_buffer_without_a_copy():
         assert bytes(pack(4, update)) == plain  # unframed: the usual copy
 
 
+@pytest.mark.parametrize("width, height, in_place", [(400, 400, True), (256, 256, True), (255, 256, False),
+                                                     (60, 60, False)])
+def test_a_grid_update_from_64_kb_on_is_framed_in_place_and_a_smaller_one_copied(width, height, in_place):
+    """A static map's whole-map update every cycle (400 x 400: 160 KB) goes
+    out without its values copied; below 64 KB the values are copied, the
+    bytes the same either way."""
+    import struct
+
+    from costmap_2d_py.ros import publisher
+
+    costs = np.random.default_rng(width).integers(0, 256, (height + 3, width + 2), dtype=np.uint8)
+    data = publisher.translate_grid_window(costs, 1, 2, width, height, publisher.frame_headroom("map"))
+    update = publisher.make_occupancy_grid_update("map", 7.25, 1, 2, width, height, data)
+    plain = _serialized(conversions.update_to_message(update), 3)
+    update.spare_headroom = True
+    framed = conversions.LIGHT_PACKERS["map_msgs/OccupancyGridUpdate"](3, update, framed=True)
+    assert bytes(framed) == struct.pack("<I", len(plain)) + plain
+    assert np.shares_memory(np.frombuffer(framed, dtype=np.uint8), data) == in_place
+
+
 def test_bytes_before_an_update_are_never_written_unless_said_spare():
     import struct
 

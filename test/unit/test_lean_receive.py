@@ -136,6 +136,37 @@ def test_typed_messages_and_the_latched_one():
     assert count == 6 and latch == [("clock", 105, 5000)]
 
 
+def test_clock_bodies_decode_as_genpy_decodes_them():
+    """The clock's own decoder: same class, same time fields and types as
+    Clock().deserialize, a carried nsecs normalised as genpy does, and
+    genpy's DeserializationError for a short body."""
+    import genpy
+
+    bodies = [struct.pack("<II", s, n) for s, n in
+              ((0, 0), (1000, 5), (1000, 999999999), (4294967295, 999999999), (7, 1000000000), (7, 4294967295))]
+    for body in bodies:
+        ours, theirs = lean_receive._clock_message(body), Clock().deserialize(body)
+        assert type(ours) is Clock and type(ours.clock) is type(theirs.clock) is genpy.Time
+        assert (ours.clock.secs, ours.clock.nsecs) == (theirs.clock.secs, theirs.clock.nsecs)
+    carried = lean_receive._clock_message(struct.pack("<II", 7, 1000000001)).clock
+    assert (carried.secs, carried.nsecs) == (8, 1)
+    for short in (b"", b"\x01\x02\x03"):
+        with pytest.raises(genpy.DeserializationError):
+            lean_receive._clock_message(short)
+    # through the transport: a carried one among plain ones, then one too short
+    stream = b"".join(_frame(_clock(100 + k, 1000 * k)) for k in range(3)) + _frame(struct.pack("<II", 5, 2 * 10**9))
+    rospys, leans = _read_both(stream, [], Clock, None)
+    assert rospys == leans
+    assert [m for call in leans[0] for m in call][-1] == ("clock", 7, 0)
+    transport, peer = _connection(Clock, None)
+    lean_receive.install(type("Impl", (), {"connections": [transport], "add_connection": None})())
+    peer.sendall(_frame(b"\x01\x02"))
+    with pytest.raises(TransportException, match="DeserializationError"):
+        transport.receive_once()
+    peer.close()
+    transport.socket.close()
+
+
 def test_a_message_larger_than_the_buffer_then_small_ones():
     big = bytes(range(256)) * 20000  # 5 MB: the buffer grows for it, then shrinks
     stream = _frame(b"a") + _frame(big) + _frame(b"b") + _frame(b"c")

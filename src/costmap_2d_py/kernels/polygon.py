@@ -195,6 +195,21 @@ def place_polygon(x, y, cos_th, sin_th, points):
     return out, min_x, min_y, max_x, max_y
 
 
+@numba.njit(cache=True, nogil=True)
+def place_polygon_xyz32(x, y, cos_th, sin_th, points):
+    """place_polygon's points as geometry_msgs/Point32 holds them: (N, 3)
+    float32, each coordinate the float64 result rounded to float32, z = 0
+    (one kernel, no float64 array in between)."""
+    n = points.shape[0]
+    out = np.zeros((n, 3), dtype=np.float32)
+    for i in range(n):
+        px = points[i, 0]
+        py = points[i, 1]
+        out[i, 0] = np.float32(x + (px * cos_th - py * sin_th))
+        out[i, 1] = np.float32(y + (px * sin_th + py * cos_th))
+    return out
+
+
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def fill_convex_polygon(char_map, size_x, size_y, origin_x, origin_y, resolution, points, cost):
     """Costmap2D::setConvexPolygonCost in one pass: every vertex of the

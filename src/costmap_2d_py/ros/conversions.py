@@ -180,6 +180,9 @@ def _header_bytes(seq, frame_id, stamp):
 
 
 _ONE_COPY_BYTES = 1 << 20
+# from this size on, writing the frame's head into the spare room before
+# the values (no copy of them at all) costs less than two copies of them
+_IN_PLACE_BYTES = 1 << 16
 
 
 def _frame_in_headroom(head, data):
@@ -213,12 +216,12 @@ def _prefix_and_array(prefix, data, framed=False, tail=b"", count=None, spare_he
     size = len(prefix) + 4 + data.nbytes + len(tail)
     lead = _U32.pack(size) if framed else b""
     length = _U32.pack(data.size if count is None else count)
-    if data.nbytes < _ONE_COPY_BYTES:
-        return b"".join((lead, prefix, length, data.tobytes(), tail))
-    if framed and spare_headroom and not tail:
+    if framed and spare_headroom and not tail and data.nbytes >= _IN_PLACE_BYTES:
         frame = _frame_in_headroom(lead + prefix + length, data)
         if frame is not None:
             return frame
+    if data.nbytes < _ONE_COPY_BYTES:
+        return b"".join((lead, prefix, length, data.tobytes(), tail))
     start = len(lead) + len(prefix)
     out = bytearray(len(lead) + size)
     out[:start + 4] = lead + prefix + length

@@ -28,11 +28,32 @@ at its next call.
 import socket
 import struct
 
+import genpy
 import rospy
 from genpy import DeserializationError
+from rosgraph_msgs.msg import Clock
 from rospy.exceptions import TransportException, TransportTerminated
 
 _LENGTH = struct.Struct("<I")
+_CLOCK = struct.Struct("<II")
+_NSEC_PER_SEC = 1000000000
+
+
+def _clock_message(body):
+    """rosgraph_msgs/Clock from its 8 bytes, as Clock().deserialize(body)
+    gives it (clock a genpy.Time, secs and nsecs as on the wire), without
+    its constructor chain; anything else (a short body, nsecs to carry)
+    goes through genpy's own deserialize."""
+    if len(body) == _CLOCK.size:
+        secs, nsecs = _CLOCK.unpack(body)
+        if nsecs < _NSEC_PER_SEC:
+            stamp = object.__new__(genpy.Time)
+            stamp.secs = secs
+            stamp.nsecs = nsecs
+            msg = object.__new__(Clock)
+            msg.clock = stamp
+            return msg
+    return Clock().deserialize(body)
 # rospy's receive size; the buffer returns to it after a larger message.
 _BUFFER_BYTES = 65536
 _SHRINK_ABOVE_BYTES = 1 << 20
@@ -108,7 +129,10 @@ class _Reader:
                 if protocol.queue_size is not None:
                     bodies = bodies[-protocol.queue_size:]
                 data_class = protocol.recv_data_class
-                messages = [data_class().deserialize(body) for body in bodies]
+                if data_class is Clock:  # the simulated clock: one per tick, and its constructors cost
+                    messages = [_clock_message(body) for body in bodies]
+                else:
+                    messages = [data_class().deserialize(body) for body in bodies]
         except TransportTerminated:
             raise
         except socket.error as error:
