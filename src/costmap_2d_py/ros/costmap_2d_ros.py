@@ -588,21 +588,31 @@ class Costmap2DROS:
             return  # the user does not want the loop to run
         rate = _Rate(frequency, self._now_ns, stop, getattr(self.host, "wait_until_ns", None))
         desired_ns = duration_ns(1 / frequency)
-        while self._host_ok() and not stop.is_set():
-            start = time.perf_counter()
-            try:
-                self.update_map()
-                self.host.debug("Map update time: %.9f" % (time.perf_counter() - start))
-                self.publish_step()
-            except Exception as exc:  # keep the node alive: log and go on next cycle
-                if not self._host_ok() or stop.is_set():
-                    break  # the node is shutting down under us (closed topics)
-                self.host.error_throttle(1.0, "%s: map update cycle failed: %s: %s"
-                                         % (self.name, type(exc).__name__, exc), key="update_cycle")
-            rate.sleep()
-            if rate.actual_cycle_ns > desired_ns and not stop.is_set():
-                self.host.warn("Map update loop missed its desired rate of %.4fHz... the loop actually took "
-                               "%.4f seconds" % (frequency, rate.actual_cycle_ns / 1e9))
+        # a live host hands this loop the sensor messages that came since its
+        # last iteration, to be processed first (ros/deferred.py)
+        make_drainer = getattr(self.host, "deferred_deliveries", None)
+        drainer = make_drainer() if make_drainer is not None else None
+        try:
+            while self._host_ok() and not stop.is_set():
+                start = time.perf_counter()
+                try:
+                    if drainer is not None:
+                        drainer.drain()
+                    self.update_map()
+                    self.host.debug("Map update time: %.9f" % (time.perf_counter() - start))
+                    self.publish_step()
+                except Exception as exc:  # keep the node alive: log and go on next cycle
+                    if not self._host_ok() or stop.is_set():
+                        break  # the node is shutting down under us (closed topics)
+                    self.host.error_throttle(1.0, "%s: map update cycle failed: %s: %s"
+                                             % (self.name, type(exc).__name__, exc), key="update_cycle")
+                rate.sleep()
+                if rate.actual_cycle_ns > desired_ns and not stop.is_set():
+                    self.host.warn("Map update loop missed its desired rate of %.4fHz... the loop actually took "
+                                   "%.4f seconds" % (frequency, rate.actual_cycle_ns / 1e9))
+        finally:
+            if drainer is not None:
+                drainer.close()
 
     def movement_check(self):
         """The reference's movementCB (its 10 Hz timer is never started, so

@@ -43,6 +43,7 @@ Two choices worth knowing:
 import logging
 import struct
 import threading
+import traceback
 
 import genpy
 import rosgraph
@@ -57,7 +58,7 @@ from rospy.numpy_msg import numpy_msg
 from .. import host as host_mod
 from ..host import Host, join_name
 from ..sensor_data import WIRE_DECODERS, SensorDataError, stamp_to_sec
-from . import conversions, direct_publish, lean_clock, lean_receive
+from . import conversions, deferred, direct_publish, lean_clock, lean_receive
 
 _MISSING = host_mod._MISSING
 
@@ -129,6 +130,9 @@ class RosNow(float):
         return reading
 
 
+_DELIVERIES = deferred.process_deliveries()
+
+
 class _RosSubscription:
     """A subscription handle (unregister()); may swap its rospy.Subscriber
     for a type-filtering one when a clashing publisher appears.
@@ -170,6 +174,20 @@ class _RosSubscription:
             old.unregister()
 
     def _deliver_wire(self, raw):
+        if self._closed:
+            return
+        # while an update loop runs, the message waits for it (ros/deferred.py)
+        if not _DELIVERIES.offer(self._deliver_deferred, raw, len(raw._buff), rospy.Time.now()):
+            self._deliver_wire_now(raw)
+
+    def _deliver_deferred(self, raw):
+        # what rospy does with a callback's exception: log it, go on with the next message
+        try:
+            self._deliver_wire_now(raw)
+        except Exception:
+            rospy.logerr("bad callback: %s\n%s" % (self.callback, traceback.format_exc()))
+
+    def _deliver_wire_now(self, raw):
         if self._closed:
             return
         header = getattr(raw, "_connection_header", None) or {}
@@ -647,12 +665,20 @@ class RosHost(Host):
     def now(self):
         """ROS time in seconds (simulated under /use_sim_time), computed as
         ros::Time::toSec does; a RosNow, which keeps the exact time."""
-        t = rospy.Time.now()
+        t = deferred.delivery_time()  # a sensor callback the update loop runs: when its message came
+        if t is None:
+            t = rospy.Time.now()
         return RosNow(stamp_to_sec(t), t)
 
     def now_ns(self):
         """ROS time in integer nanoseconds, exact (no float round trip)."""
-        return rospy.Time.now().to_nsec()
+        t = deferred.delivery_time()
+        return (rospy.Time.now() if t is None else t).to_nsec()
+
+    def deferred_deliveries(self):
+        """A deferred.Drainer: while it is open, the sensor messages of the
+        process's subscriptions wait for its drain() (see ros/deferred.py)."""
+        return _DELIVERIES.drainer()
 
     def wait_until_ns(self, deadline_ns, since_ns, stop):
         """Block until ROS time reaches `deadline_ns`, goes back before
