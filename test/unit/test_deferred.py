@@ -159,3 +159,27 @@ def test_messages_offered_while_a_loop_drains_all_arrive_in_order():
     for base in (0, 1000):  # each producer's messages in the order it offered them
         mine = [n for n in got if base <= n < base + 300]
         assert mine == sorted(mine)
+
+
+def test_a_drain_from_inside_a_delivery_goes_on_in_order_and_keeps_each_time():
+    """A callback that unsubscribes drains (what waits is delivered first):
+    inside a drain that must neither deadlock nor lose the outer message's
+    time."""
+    deliveries = deferred.Deliveries()
+    drainer = deliveries.drainer()
+    got = []
+
+    def inner(raw):
+        got.append((raw.n, deferred.delivery_time()))
+
+    def outer(raw):
+        got.append((raw.n, deferred.delivery_time()))
+        deliveries.drain()  # e.g. an unregister() from the callback
+        got.append((raw.n, deferred.delivery_time()))
+
+    deliveries.offer(outer, _Raw(0), 1, 10.0)
+    deliveries.offer(inner, _Raw(1), 1, 11.0)
+    deliveries.offer(inner, _Raw(2), 1, 12.0)
+    drainer.drain()
+    assert got == [(0, 10.0), (1, 11.0), (2, 12.0), (0, 10.0)]
+    assert deferred.delivery_time() is None

@@ -312,3 +312,55 @@ def test_a_tf_message_counts_once_after_all_its_transforms_are_in(monkeypatch):
     raw._buff = raw._buff[:-20]  # truncated: the first transform is kept, and counted
     listener._feed(raw, False)
     assert buffer.generation == 2
+
+
+def _laser_scan_raw(secs, frame="laser"):
+    from sensor_msgs.msg import LaserScan
+
+    scan = LaserScan()
+    scan.header.stamp = rospy.Time(secs, 0)
+    scan.header.frame_id = frame
+    scan.angle_min, scan.angle_max, scan.angle_increment = -0.5, 0.5, 0.5
+    scan.range_min, scan.range_max = 0.1, 5.0
+    scan.ranges = [1.0, 2.0, 3.0]
+    buffer = io.BytesIO()
+    scan.serialize(buffer)
+    raw = rospy.AnyMsg()
+    raw._buff = buffer.getvalue()
+    raw._connection_header = {"type": LaserScan._type, "md5sum": LaserScan._md5sum, "callerid": "/laser"}
+    return raw
+
+
+def test_a_sensor_message_waits_for_the_loop_sees_its_arrival_time_and_is_kept_at_unregister(monkeypatch):
+    """While a drainer is open (an update loop runs) a raw sensor message
+    waits: its callback runs at the drain, where host.now() is the time it
+    came; one still waiting when its subscription ends is delivered first;
+    with no drainer it is delivered at once."""
+    from costmap_2d_py.ros import deferred, ros_host
+
+    monkeypatch.setattr(rospy, "Subscriber", _FakeSubscriber)
+    deliveries = deferred.Deliveries()
+    monkeypatch.setattr(ros_host, "_DELIVERIES", deliveries)
+    clock = [rospy.Time(100, 0)]
+    monkeypatch.setattr(rospy.Time, "now", staticmethod(lambda: clock[0]))
+    host = RosHost("/costmap_node", tf_buffer=tf2_ros.Buffer(rospy.Duration(10.0), debug=False))
+    got = []
+    sub = ros_host._RosSubscription(ros_host._Shared(None, 10.0), "/scan", "sensor_msgs/LaserScan",
+                                    lambda msg: got.append((msg.header.stamp.secs, list(msg.ranges), host.now())), 1)
+    sub.open(filtered=False)
+    sub._deliver_wire(_laser_scan_raw(7))
+    assert [(s, r) for s, r, _ in got] == [(7, [1.0, 2.0, 3.0])] and got[0][2] == 100.0  # no loop: at once
+    loop = host.deferred_deliveries()  # what Costmap2DROS's update loop opens
+    clock[0] = rospy.Time(101, 0)
+    sub._deliver_wire(_laser_scan_raw(8))
+    clock[0] = rospy.Time(102, 500000000)
+    sub._deliver_wire(_laser_scan_raw(9))
+    assert len(got) == 1 and deliveries.pending() == 2
+    clock[0] = rospy.Time(103, 0)
+    loop.drain()
+    assert [(s, t) for s, _, t in got[1:]] == [(8, 101.0), (9, 102.5)]
+    assert host.now() == 103.0  # outside a delivery: the clock
+    sub._deliver_wire(_laser_scan_raw(10))
+    sub.unregister()
+    assert [s for s, _, _ in got] == [7, 8, 9, 10]
+    loop.close()

@@ -20,6 +20,10 @@ age check, a throttled line) is what it would have computed then. With no
 loop running (none started, update_frequency 0, all shut down) messages are
 delivered at once, as before.
 
+A subscription that ends (its layer deactivated, reset or shut down)
+first has every waiting message delivered, as the reference's messages
+were already in their buffers when it unsubscribed.
+
 At most MAX_MESSAGES or MAX_BYTES wait: a message beyond them makes the
 receiving thread deliver everything waiting, then its own (a cycle that
 takes seconds delays nothing by more than that). Drains never overlap, so
@@ -65,7 +69,9 @@ class Deliveries:
 
     def __init__(self):
         self._lock = threading.Lock()  # the queue and the count of loops
-        self._drain_lock = threading.Lock()  # one drain at a time: arrival order holds
+        # one drain at a time, so arrival order holds; re-entrant: a callback
+        # that unsubscribes (which drains first) runs inside a drain
+        self._drain_lock = threading.RLock()
         self._queue = collections.deque()
         self._bytes = 0
         self._drainers = 0
@@ -114,11 +120,12 @@ class Deliveries:
                         return
                     deliver, raw, size, now = self._queue.popleft()
                     self._bytes -= size
+                outer = getattr(_local, "time", None)
                 _local.time = now
                 try:
                     deliver(raw)
                 finally:
-                    _local.time = None
+                    _local.time = outer
 
 
 _process = Deliveries()

@@ -253,6 +253,9 @@ class _RosSubscription:
                 return
 
     def unregister(self):
+        if self._decode is not None and _DELIVERIES.pending():
+            # what came before the end is the layer's, as if processed on arrival
+            _DELIVERIES.drain()
         with self._lock:
             self._closed = True
             sub, self._sub = self._sub, None
