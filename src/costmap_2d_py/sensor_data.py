@@ -471,6 +471,7 @@ _SCAN_SCALARS = struct.Struct("<7f")
 _CLOUD2_SIZE = struct.Struct("<II")
 _FIELD_TAIL = struct.Struct("<IBI")
 _CLOUD2_STEPS = struct.Struct("<?II")
+_RANGE_BODY = struct.Struct("<B4f")
 
 
 class WireTime:
@@ -583,9 +584,20 @@ def point_cloud_from_bytes(buf):
     return SimpleNamespace(header=header, points=points, channels=channels)
 
 
+def range_from_bytes(buf):
+    """A serialized sensor_msgs/Range -> a light Range (the five fields
+    after the header, float32 values as Python floats, as genpy reads them)."""
+    wire = _Wire(buf, "Range")
+    header = wire.header()
+    radiation_type, field_of_view, min_range, max_range, reading = wire.unpack(_RANGE_BODY, "radiation_type")
+    return SimpleNamespace(header=header, radiation_type=radiation_type, field_of_view=field_of_view,
+                           min_range=min_range, max_range=max_range, range=reading)
+
+
 # type name -> decoder of its serialized form (what the live host subscribes raw)
 WIRE_DECODERS = {
     "sensor_msgs/LaserScan": laser_scan_from_bytes,
     "sensor_msgs/PointCloud2": point_cloud2_from_bytes,
     "sensor_msgs/PointCloud": point_cloud_from_bytes,
+    "sensor_msgs/Range": range_from_bytes,
 }

@@ -348,6 +348,33 @@ def test_point_cloud_from_bytes_reads_points_and_channels():
     assert info.value.field == "channels[0].values"
 
 
+def test_range_from_bytes_reads_what_genpy_reads_and_gives_the_same_reading():
+    from io import BytesIO
+
+    import genpy
+    from sensor_msgs.msg import Range
+
+    for values in ((0, 0.5, 0.02, 3.0, 1.25), (1, 0.1, 0.0, 4.0, math.inf), (0, 0.5, 0.02, 3.0, math.nan)):
+        msg = Range()
+        msg.header.seq, msg.header.stamp, msg.header.frame_id = 4, genpy.Time(1000, 40000000), "sonar_front_left"
+        msg.radiation_type, msg.field_of_view, msg.min_range, msg.max_range, msg.range = values
+        buff = BytesIO()
+        msg.serialize(buff)
+        light = sensor_data.range_from_bytes(buff.getvalue())
+        theirs = Range().deserialize(buff.getvalue())
+        assert (light.header.seq, light.header.stamp.secs, light.header.stamp.nsecs, light.header.frame_id) == (
+            4, 1000, 40000000, "sonar_front_left")
+        for name in ("radiation_type", "field_of_view", "min_range", "max_range", "range"):
+            assert repr(getattr(light, name)) == repr(getattr(theirs, name)), name
+        ours_reading, their_reading = sensor_data.range_to_reading(light), sensor_data.range_to_reading(theirs)
+        assert sensor_data.stamp_to_nsec(ours_reading.stamp) == sensor_data.stamp_to_nsec(their_reading.stamp)
+        assert repr(ours_reading._replace(stamp=None)) == repr(their_reading._replace(stamp=None))
+    assert sensor_data.WIRE_DECODERS["sensor_msgs/Range"] is sensor_data.range_from_bytes
+    with pytest.raises(SensorDataError) as info:
+        sensor_data.range_from_bytes(buff.getvalue()[:-3])
+    assert info.value.field == "radiation_type"
+
+
 @pytest.mark.parametrize("cut", [3, 14, 40, 60])
 def test_truncated_wire_messages_are_errors_naming_the_field(cut):
     raw = (_wire_header(7, 1000, 500, "base_laser") + struct.pack("<7f", -1.0, 1.0, 0.5, 0.0, 0.1, 0.05, 6.0)

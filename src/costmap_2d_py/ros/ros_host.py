@@ -16,7 +16,7 @@ Two choices worth knowing:
   primitive arrays are numpy arrays, read-only when they come in. genpy's
   default int8[] path takes seconds on a 16 M-cell grid.
 * Sensor messages (sensor_data.WIRE_DECODERS: LaserScan, PointCloud2,
-  PointCloud) are subscribed as raw bytes (rospy.AnyMsg) and decoded by
+  PointCloud, Range) are subscribed as raw bytes (rospy.AnyMsg) and decoded by
   sensor_data from the bytes into light messages whose arrays are numpy
   views: no genpy object, no Python float per reading. Only connections
   whose header names the subscribed type and its md5sum are decoded. As
