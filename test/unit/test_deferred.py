@@ -183,3 +183,42 @@ def test_a_drain_from_inside_a_delivery_goes_on_in_order_and_keeps_each_time():
     drainer.drain()
     assert got == [(0, 10.0), (1, 11.0), (2, 12.0), (0, 10.0)]
     assert deferred.delivery_time() is None
+
+
+def test_a_subscription_that_ends_gets_its_own_messages_without_waiting_for_a_drain():
+    """unregister() may run under the costmap's mutex (stop, a reset) while
+    the update loop drains a callback that waits for that mutex: taking the
+    subscription's own messages must not wait for the drain (it would
+    deadlock), and must leave the others in the queue, in order."""
+    deliveries = deferred.Deliveries()
+    drainer = deliveries.drainer()
+    mutex = threading.Lock()
+    got = []
+    in_drain = threading.Event()
+
+    def needs_the_mutex(raw):
+        in_drain.set()
+        with mutex:
+            got.append(("other", raw.n, deferred.delivery_time()))
+
+    def mine(raw):
+        got.append(("mine", raw.n, deferred.delivery_time()))
+
+    deliveries.offer(needs_the_mutex, _Raw(0), 1, 1.0)
+    deliveries.offer(mine, _Raw(1), 1, 2.0)
+    deliveries.offer(needs_the_mutex, _Raw(2), 1, 3.0)
+    deliveries.offer(mine, _Raw(3), 1, 4.0)
+    mutex.acquire()  # the thread that ends the subscription holds the mutex
+    loop = threading.Thread(target=drainer.drain)
+    loop.start()
+    assert in_drain.wait(5.0)  # the drain is inside the first callback, waiting for the mutex
+    ender = threading.Thread(target=deliveries.deliver_now, args=(mine,))
+    ender.start()
+    ender.join(5.0)
+    finished = not ender.is_alive()
+    mutex.release()
+    loop.join(5.0)
+    assert finished, "deliver_now waited for the drain"
+    assert got[:2] == [("mine", 1, 2.0), ("mine", 3, 4.0)]
+    assert got[2:] == [("other", 0, 1.0), ("other", 2, 3.0)]
+    assert deliveries.pending() == 0

@@ -21,8 +21,10 @@ loop running (none started, update_frequency 0, all shut down) messages are
 delivered at once, as before.
 
 A subscription that ends (its layer deactivated, reset or shut down)
-first has every waiting message delivered, as the reference's messages
-were already in their buffers when it unsubscribed.
+first has its own waiting messages delivered, by the thread that ends it
+(`deliver_now`), as the reference's messages were already in their
+buffers when it unsubscribed. That thread may hold the costmap's mutex
+(Costmap2DROS.stop, a reset): it does not wait for a drain in progress.
 
 At most MAX_MESSAGES or MAX_BYTES wait: a message beyond them makes the
 receiving thread deliver everything waiting, then its own (a cycle that
@@ -106,6 +108,25 @@ class Deliveries:
         if full:
             self.drain()
         return True
+
+    def deliver_now(self, deliver):
+        """Take the waiting messages whose deliver is `deliver` (one
+        subscription's) out of the queue and deliver them in this thread,
+        oldest first, each with its time; the others stay. Never waits for
+        a drain in progress."""
+        with self._lock:
+            mine = [item for item in self._queue if item[0] == deliver]
+            if not mine:
+                return
+            self._queue = collections.deque(item for item in self._queue if item[0] != deliver)
+            self._bytes -= sum(item[2] for item in mine)
+        for deliver_one, raw, _, now in mine:
+            outer = getattr(_local, "time", None)
+            _local.time = now
+            try:
+                deliver_one(raw)
+            finally:
+                _local.time = outer
 
     def pending(self):
         with self._lock:

@@ -255,7 +255,7 @@ class _RosSubscription:
     def unregister(self):
         if self._decode is not None and _DELIVERIES.pending():
             # what came before the end is the layer's, as if processed on arrival
-            _DELIVERIES.drain()
+            _DELIVERIES.deliver_now(self._deliver_deferred)
         with self._lock:
             self._closed = True
             sub, self._sub = self._sub, None
