@@ -47,6 +47,17 @@ def delivery_time():
     return getattr(_local, "time", None)
 
 
+def _deliver_at(deliver, raw, now):
+    """deliver(raw) with delivery_time() giving `now` meanwhile (the time
+    of an enclosing delivery is back afterwards)."""
+    outer = getattr(_local, "time", None)
+    _local.time = now
+    try:
+        deliver(raw)
+    finally:
+        _local.time = outer
+
+
 class Drainer:
     """An update loop's registration: drain() each iteration, close() when it ends."""
 
@@ -121,12 +132,7 @@ class Deliveries:
             self._queue = collections.deque(item for item in self._queue if item[0] != deliver)
             self._bytes -= sum(item[2] for item in mine)
         for deliver_one, raw, _, now in mine:
-            outer = getattr(_local, "time", None)
-            _local.time = now
-            try:
-                deliver_one(raw)
-            finally:
-                _local.time = outer
+            _deliver_at(deliver_one, raw, now)
 
     def pending(self):
         with self._lock:
@@ -141,12 +147,7 @@ class Deliveries:
                         return
                     deliver, raw, size, now = self._queue.popleft()
                     self._bytes -= size
-                outer = getattr(_local, "time", None)
-                _local.time = now
-                try:
-                    deliver(raw)
-                finally:
-                    _local.time = outer
+                _deliver_at(deliver, raw, now)
 
 
 _process = Deliveries()
