@@ -17,7 +17,9 @@ import tf2_ros
 from geometry_msgs.msg import TransformStamped
 from tf2_msgs.msg import TFMessage
 
-from costmap_2d_py.ros.ros_host import RosHost, set_transforms_from_bytes
+from costmap_2d_py.host import Stamp
+from costmap_2d_py.ros import ros_host
+from costmap_2d_py.ros.ros_host import RosHost, RosNow, set_transforms_from_bytes
 from costmap_2d_py.sensor_data import stamp_to_sec
 
 # A time whose float seconds do not give its nanoseconds back: at 1.7e9 s a
@@ -108,6 +110,64 @@ def test_float_seconds_from_elsewhere_are_taken_to_the_nearest_nanosecond():
     assert host.lookup_transform("map", "base_link", 1700000000.5).stamp == 1700000000.5
     assert host.can_transform("map", "base_link", 1700000000.25 + 0.25)
     assert [(t.secs, t.nsecs) for t in buffer.asked] == [(1700000000, 500000000)] * 2
+
+
+def test_tf2_is_asked_the_seconds_rospy_time_would_have_given_it():
+    """tf2_py turns the time it is given into seconds with to_sec(); a
+    tf2_ros.Buffer's core calls get a float whose to_sec() is exactly
+    rospy.Time(secs, nsecs).to_sec(), for every kind of stamp, and the
+    rospy.Time itself where ros::Time cannot hold the stamp."""
+    rng = np.random.default_rng(7)
+    stamps = [0.0, 0, rospy.Time(0), Stamp(0, 1), Stamp(5, 2000000003), Stamp(4294967295, 999999999), EXACT]
+    for secs, nsecs in zip(rng.integers(0, 1 << 32, 300), rng.integers(0, 10 ** 9, 300)):
+        secs, nsecs = int(secs), int(nsecs)
+        exact = rospy.Time(secs, nsecs)
+        stamps += [exact, Stamp(secs, nsecs), stamp_to_sec(exact), RosNow(stamp_to_sec(exact), exact),
+                   RosNow(stamp_to_sec(exact)), float(rng.uniform(0.0, 2e9))]
+    for stamp in stamps:
+        fast = ros_host._tf_time(stamp)
+        assert type(fast.to_sec()) is float
+        assert fast.to_sec() == ros_host._to_rostime(stamp).to_sec(), stamp
+    for outside in (-0.5, Stamp(-1, 0), float("nan"), float("inf"), 4294967296.0, Stamp(4294967296, 0)):
+        assert ros_host._tf_time(outside) is None
+    with pytest.raises(TypeError):  # what rospy.Time says of a negative time, as before
+        RosHost("/costmap_node", tf_buffer=tf2_ros.Buffer(debug=False)).can_transform("map", "base_link", -0.5)
+
+
+def test_a_buffer_with_its_own_core_calls_is_asked_with_rospy_time():
+    buffer = tf2_ros.Buffer(debug=False)
+    assert isinstance(ros_host._core_time(buffer, EXACT), ros_host._TfTime)
+    assert isinstance(ros_host._core_time(ros_host.CountingBuffer(debug=False), 3.25), ros_host._TfTime)
+    recorded = ros_host._core_time(_RecordingBuffer(EXACT), 3.25)
+    assert type(recorded) is rospy.Time and (recorded.secs, recorded.nsecs) == (3, 250000000)
+
+
+def test_lookups_through_the_float_time_interpolate_as_rospy_time_lookups():
+    """Between two transforms tf2 interpolates at the time asked: the host's
+    answers equal tf2_ros's own with the rospy.Time, at exact stamps, at
+    float seconds, and at 0 (the latest)."""
+    buffer = tf2_ros.Buffer(rospy.Duration(10.0), debug=False)
+    for secs, nsecs, x, qz in ((1700000000, 100000000, 1.0, 0.0), (1700000000, 300000000, 2.0, 0.6)):
+        transform = TransformStamped()
+        transform.header.stamp = rospy.Time(secs, nsecs)
+        transform.header.frame_id, transform.child_frame_id = "map", "base_link"
+        transform.transform.translation.x = x
+        transform.transform.rotation.z, transform.transform.rotation.w = qz, (1.0 - qz * qz) ** 0.5
+        buffer.set_transform(transform, "test")
+    host = RosHost("/costmap_node", tf_buffer=buffer)
+    for when in (rospy.Time(1700000000, 123456789), rospy.Time(1700000000, 250000000), rospy.Time(0)):
+        expected = buffer.lookup_transform_core("map", "base_link", when)
+        for stamp in (when, Stamp(when.secs, when.nsecs), RosNow(stamp_to_sec(when), when)):
+            got = host.lookup_transform("map", "base_link", stamp)
+            assert got.stamp == stamp_to_sec(expected.header.stamp)
+            assert tuple(got.translation) == (expected.transform.translation.x, expected.transform.translation.y,
+                                              expected.transform.translation.z)
+            assert host.lookup_pose_2d("map", "base_link", stamp)[:2] == (expected.transform.translation.x,
+                                                                          expected.transform.translation.y)
+            assert host.can_transform("map", "base_link", stamp)
+    assert not host.can_transform("map", "base_link", rospy.Time(1700000000, 310000000))
+    with pytest.raises(ros_host.host_mod.ExtrapolationException):
+        host.lookup_transform("map", "base_link", 1700000000.05)
 
 
 def _tf_message():

@@ -94,10 +94,12 @@ class _TransformGate:
     def _transformable(self, frame, stamp):
         # the filter strips one leading '/' before asking tf2
         frame = frame[1:] if frame.startswith("/") else frame
+        # the later time first: a message that waits (the next transform has
+        # not come) is then found waiting with one question, not two
         for target in self.target_frames:
-            if not self.layer.can_transform(target, frame, stamp):
-                return False
             if self.tolerance != 0.0 and not self.layer.can_transform(target, frame, stamp + self.tolerance):
+                return False
+            if not self.layer.can_transform(target, frame, stamp):
                 return False
         return True
 

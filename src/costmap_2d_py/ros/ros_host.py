@@ -41,6 +41,7 @@ Two choices worth knowing:
 """
 
 import logging
+import math
 import struct
 import threading
 import traceback
@@ -130,6 +131,77 @@ class RosNow(float):
         return reading
 
 
+class _TfTime(float):
+    """A time for tf2_py's core calls (can_transform_core,
+    lookup_transform_core): they take any object with a to_sec() and call
+    it; this one is a float whose to_sec is float's own (C, no Python
+    frame), worth what rospy.Time(secs, nsecs).to_sec() gives."""
+
+    __slots__ = ()
+    to_sec = float.__float__
+
+
+_NSEC_PER_SEC = 1000000000
+_MAX_TIME_SECS = 0xFFFFFFFF  # ros::Time's range: tf2 cannot take a time outside it
+
+
+def _to_rostime(stamp):
+    """The rospy.Time of a host stamp (float seconds, a RosNow, anything
+    with secs and nsecs): exact where the stamp is."""
+    if isinstance(stamp, rospy.Time):
+        return stamp
+    exact = getattr(stamp, "ros_time", None)  # a RosNow
+    if exact is not None:
+        return exact
+    if hasattr(stamp, "secs") and hasattr(stamp, "nsecs"):
+        return rospy.Time(int(stamp.secs), int(stamp.nsecs))
+    stamp = float(stamp)
+    if stamp == 0.0:
+        return rospy.Time(0)
+    ns = int(round(stamp * 1e9))
+    return rospy.Time(ns // 1000000000, ns % 1000000000)
+
+
+def _tf_time(stamp):
+    """The _TfTime of a host stamp (float seconds, a RosNow, anything with
+    secs and nsecs), or None when it is outside ros::Time's range (the
+    caller goes through rospy.Time, which says what is wrong)."""
+    if isinstance(stamp, RosNow) and stamp.ros_time is not None:
+        stamp = stamp.ros_time
+    if hasattr(stamp, "secs") and hasattr(stamp, "nsecs"):
+        secs, nsecs = int(stamp.secs), int(stamp.nsecs)
+        if not 0 <= nsecs < _NSEC_PER_SEC:
+            secs, nsecs = secs + nsecs // _NSEC_PER_SEC, nsecs % _NSEC_PER_SEC  # genpy's canonical form
+    else:
+        stamp = float(stamp)
+        if stamp == 0.0:
+            return _TF_LATEST
+        if not math.isfinite(stamp):
+            return None
+        secs, nsecs = divmod(int(round(stamp * 1e9)), _NSEC_PER_SEC)
+    if not 0 <= secs <= _MAX_TIME_SECS:
+        return None
+    # genpy's to_sec, operation for operation
+    return _TfTime(float(secs) + float(nsecs) / 1e9)
+
+
+_TF_LATEST = _TfTime(0.0)
+_CORE_CALLS = ("lookup_transform_core", "can_transform_core")
+_takes_tf_time = {}  # buffer class -> whether its core calls are tf2_py's own
+
+
+def _core_time(buffer, stamp):
+    """What to hand `buffer`'s lookup_transform_core / can_transform_core
+    for `stamp`: a _TfTime when those are tf2_py's own C methods (a
+    tf2_ros.Buffer, ours or the caller's), else the rospy.Time (a buffer of
+    the caller's with its own methods gets what rospy would give it)."""
+    cls = type(buffer)
+    fast = _takes_tf_time.get(cls)
+    if fast is None:
+        fast = _takes_tf_time[cls] = all(
+            getattr(cls, name, None) is getattr(tf2_py.BufferCore, name) for name in _CORE_CALLS)
+    when = _tf_time(stamp) if fast else None
+    return when if when is not None else _to_rostime(stamp)
 _DELIVERIES = deferred.process_deliveries()
 
 
@@ -606,28 +678,14 @@ class RosHost(Host):
             return self.tf_buffer
         return buffer
 
-    def _to_rostime(self, stamp):
-        if isinstance(stamp, rospy.Time):
-            return stamp
-        exact = getattr(stamp, "ros_time", None)  # a RosNow
-        if exact is not None:
-            return exact
-        if hasattr(stamp, "secs") and hasattr(stamp, "nsecs"):
-            return rospy.Time(int(stamp.secs), int(stamp.nsecs))
-        stamp = float(stamp)
-        if stamp == 0.0:
-            return rospy.Time(0)
-        ns = int(round(stamp * 1e9))
-        return rospy.Time(ns // 1000000000, ns % 1000000000)
-
     def _lookup(self, target_frame, source_frame, stamp, timeout=0.0):
         """tf2's TransformStamped, its exceptions as the host's."""
         buffer = self._buffer()
-        when = self._to_rostime(stamp)
         try:
             if timeout and timeout > 0.0:
-                return buffer.lookup_transform(target_frame, source_frame, when, rospy.Duration.from_sec(timeout))
-            return buffer.lookup_transform_core(target_frame, source_frame, when)
+                return buffer.lookup_transform(target_frame, source_frame, _to_rostime(stamp),
+                                               rospy.Duration.from_sec(timeout))
+            return buffer.lookup_transform_core(target_frame, source_frame, _core_time(buffer, stamp))
         except tf2_ros.LookupException as exc:
             raise host_mod.LookupException(str(exc)) from None
         except tf2_ros.ConnectivityException as exc:
@@ -654,11 +712,12 @@ class RosHost(Host):
         return float(t.x), float(t.y), yaw, stamp_to_sec(ts.header.stamp)
 
     def can_transform(self, target_frame, source_frame, stamp, timeout=0.0):
-        when = self._to_rostime(stamp)
         try:
             if not timeout:
                 # what tf2_ros's Buffer.can_transform does for a zero timeout, without its Duration objects
-                return bool(self._buffer().can_transform_core(target_frame, source_frame, when)[0])
+                buffer = self._buffer()
+                return bool(buffer.can_transform_core(target_frame, source_frame, _core_time(buffer, stamp))[0])
+            when = _to_rostime(stamp)
             return bool(self._buffer().can_transform(target_frame, source_frame, when,
                                                      rospy.Duration.from_sec(timeout)))
         except (tf2_ros.TransformException, rospy.ROSException):
