@@ -150,6 +150,45 @@ class ParamStore:
 
 
 # --------------------------------------------------------------------------
+# Threads
+
+
+class WakingEvent(threading.Event):
+    """A threading.Event that also calls the wakers added to it when it is
+    set. A host's wait_until_ns given one as `stop` can end at its set()
+    instead of looking at it every few tens of milliseconds: each look is
+    a wake of an idle thread (ros/lean_clock.py)."""
+
+    def __init__(self):
+        super().__init__()
+        self._wakers_lock = threading.Lock()
+        self._wakers = []
+
+    def add_waker(self, waker):
+        """Call waker() at set() (at once when already set); returns the
+        function that takes it off again."""
+        with self._wakers_lock:
+            if not self.is_set():
+                self._wakers.append(waker)
+                return lambda: self._remove_waker(waker)
+        waker()
+        return lambda: None
+
+    def _remove_waker(self, waker):
+        with self._wakers_lock:
+            if waker in self._wakers:
+                self._wakers.remove(waker)
+
+    def set(self):
+        super().set()
+        with self._wakers_lock:
+            wakers, self._wakers = self._wakers, []
+        for waker in wakers:
+            waker()
+
+
+
+# --------------------------------------------------------------------------
 # Time stamps
 
 

@@ -9,6 +9,7 @@ import rospy.impl.simtime
 import rospy.rostime
 from rosgraph_msgs.msg import Clock
 
+from costmap_2d_py.host import WakingEvent
 from costmap_2d_py.ros import lean_clock
 
 NS = 1000000000
@@ -56,9 +57,14 @@ def clock(secs, nsecs=0):
     return Clock(clock=rospy.Time(secs, nsecs))
 
 
+SHUTDOWN_HOOKS = []
+
+
 def installed_clock():
     impl = FakeSubscriberImpl([(rospy.impl.simtime._set_rostime_clock_wrapper, None)])
-    assert lean_clock.install(types.SimpleNamespace(impl=impl))
+    del SHUTDOWN_HOOKS[:]
+    assert lean_clock.install(types.SimpleNamespace(impl=impl), add_shutdown_hook=SHUTDOWN_HOOKS.append)
+    assert SHUTDOWN_HOOKS == [lean_clock._state.release_all]
     return impl
 
 
@@ -88,8 +94,8 @@ def test_install_replaces_rospys_callback(sim_time):
     impl = installed_clock()
     assert [cb for cb, _ in impl.callbacks] == [lean_clock._state.on_clock]
     assert lean_clock.installed()
-    assert lean_clock.install(types.SimpleNamespace(impl=impl))  # again: nothing changes
-    assert len(impl.callbacks) == 1
+    assert lean_clock.install(types.SimpleNamespace(impl=impl), add_shutdown_hook=SHUTDOWN_HOOKS.append)
+    assert len(impl.callbacks) == 1 and len(SHUTDOWN_HOOKS) == 1  # again: nothing changes
 
 
 def test_no_clock_subscription_is_wall_clock(sim_time, monkeypatch):
@@ -207,6 +213,88 @@ def test_a_closed_clock_subscription_is_left_alone(sim_time):
             raise rospy.ROSException("subscriber [/clock] has been closed")
 
     impl = Closed([(rospy.impl.simtime._set_rostime_clock_wrapper, None)])
-    assert lean_clock.install(types.SimpleNamespace(impl=impl)) is False
+    assert lean_clock.install(types.SimpleNamespace(impl=impl), add_shutdown_hook=SHUTDOWN_HOOKS.append) is False
     assert not lean_clock.installed()
     assert impl.callbacks == [(rospy.impl.simtime._set_rostime_clock_wrapper, None)]
+
+
+class CountingShutdown:
+    """An is_shutdown that counts how often the wait looks at it."""
+
+    def __init__(self):
+        self.looks = 0
+
+    def __call__(self):
+        self.looks += 1
+        return False
+
+
+def test_a_waking_stop_ends_the_wait_without_the_wait_looking_at_it(sim_time):
+    """With a WakingEvent for stop and rospy's shutdown hooked, a waiting
+    loop sleeps until its /clock or its stop: no look every STOP_CHECK_S
+    (with a plain Event it looks at stop and shutdown every 50 ms)."""
+    installed_clock()
+    stop = WakingEvent()
+    shutdown = CountingShutdown()
+    thread = threading.Thread(target=lean_clock.wait_until_ns, args=(500 * NS, 0, stop, shutdown), daemon=True)
+    thread.start()
+    wait_registered()
+    thread.join(8 * lean_clock.STOP_CHECK_S)
+    assert thread.is_alive() and shutdown.looks == 0
+    stop.set()
+    thread.join(lean_clock.BACKSTOP_S / 2)  # the set itself ends it, not the backstop
+    assert not thread.is_alive() and shutdown.looks == 0 and lean_clock._state.waiters == []
+    # a stop already set ends the wait at once
+    lean_clock.wait_until_ns(500 * NS, 0, stop, shutdown)
+    assert lean_clock._state.waiters == []
+
+
+def test_a_plain_stop_is_still_looked_at(sim_time):
+    installed_clock()
+    shutdown = CountingShutdown()
+    thread = threading.Thread(target=lean_clock.wait_until_ns, args=(500 * NS, 0, threading.Event(), shutdown),
+                              daemon=True)
+    thread.start()
+    wait_registered()
+    thread.join(6 * lean_clock.STOP_CHECK_S)
+    assert shutdown.looks >= 2
+    lean_clock._state.release_all()
+    thread.join(10.0)
+    assert not thread.is_alive()
+
+
+def test_rospys_shutdown_ends_every_wait(sim_time):
+    impl = installed_clock()
+    waits = [start_wait(500 * NS, 0, WakingEvent()) for _ in range(3)]
+    wait_registered(3)
+    for hook in SHUTDOWN_HOOKS:
+        hook("test shutdown")
+    for thread, done, _ in waits:
+        thread.join(lean_clock.BACKSTOP_S / 2)
+        assert done.is_set()
+    assert lean_clock._state.waiters == []
+    impl.deliver(clock(600))  # a /clock after it releases nothing twice
+    assert lean_clock._state.waiters == []
+
+
+def test_a_stop_racing_the_clock_releases_the_wait_once(sim_time):
+    impl = installed_clock()
+    for k in range(1, 201):
+        stop = WakingEvent()
+        thread, done, _ = start_wait((100 + k) * NS, 0, stop)
+        wait_registered()
+        errors = []
+
+        def set_stop():
+            try:
+                stop.set()
+            except Exception as error:  # a double release: RuntimeError("release unlocked lock")
+                errors.append(error)
+
+        racer = threading.Thread(target=set_stop, daemon=True)
+        racer.start()
+        impl.deliver(clock(100 + k))  # a double release would raise here or in the racer
+        racer.join(10.0)
+        thread.join(10.0)
+        assert done.is_set() and not errors, "wait %d: %s" % (k, errors)
+    assert lean_clock._state.waiters == []

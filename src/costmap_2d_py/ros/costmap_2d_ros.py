@@ -238,7 +238,7 @@ class Costmap2DROS:
         self._configuration_lock = threading.RLock()  # lock 1 of the module docstring's order
         self._shut_down = False  # set by shutdown(): no reconfigure restarts the loop after it
         self._update_thread = None
-        self._update_stop = threading.Event()
+        self._update_stop = host_mod.WakingEvent()
         self._layer_servers = []
         self._reconfigure_server = None
 
@@ -569,7 +569,7 @@ class Costmap2DROS:
         return now_ns() if now_ns is not None else time_ns(self.host.now())
 
     def _start_update_loop(self, frequency):
-        self._update_stop = threading.Event()
+        self._update_stop = host_mod.WakingEvent()
         self._update_thread = threading.Thread(target=self._map_update_loop, args=(frequency, self._update_stop),
                                                name="%s_map_update" % self.name, daemon=True)
         self._update_thread.start()
