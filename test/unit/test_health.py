@@ -91,3 +91,50 @@ def test_source_status_age_against_expected_update_rate():
     host.advance(0.5)
     stat = status.fill(Stat())
     assert stat.level == LEVELS.WARN and "0.75 s" in stat.message and stat.values["is_current"] == "False"
+
+
+class _Updater:
+    def __init__(self, connections):
+        self.publisher = NS(get_num_connections=lambda: connections[0])
+        self.updates = 0
+
+    def update(self):
+        self.updates += 1
+
+
+class _Stop:
+    """A stop event whose wait() records the periods asked and says stop after `rounds`."""
+
+    def __init__(self, rounds):
+        self.periods = []
+        self.rounds = rounds
+
+    def wait(self, period):
+        self.periods.append(period)
+        return len(self.periods) > self.rounds
+
+
+def test_the_diagnostics_timer_only_looks_for_a_subscriber_while_nobody_listens():
+    from costmap_2d_py.ros import health
+
+    connections = [0]
+    diagnostics = health.CostmapDiagnostics.__new__(health.CostmapDiagnostics)
+    diagnostics.updater = _Updater(connections)
+    diagnostics._is_shutdown = lambda: False
+    assert diagnostics.tick() is False and diagnostics.updater.updates == 0
+    connections[0] = 1
+    assert diagnostics.tick() is True and diagnostics.updater.updates == 1
+
+    # the timer: 0.25 s while somebody listens, 1 s between looks while nobody does
+    script = iter([1, 1, 0, 0, 1])
+
+    def num_connections():
+        return next(script)
+
+    diagnostics.updater = _Updater(connections)
+    diagnostics.updater.publisher = NS(get_num_connections=num_connections)
+    diagnostics._stop = _Stop(rounds=5)
+    diagnostics._run()
+    assert diagnostics._stop.periods == [health.TIMER_PERIOD_S, health.TIMER_PERIOD_S, health.TIMER_PERIOD_S,
+                                         health.IDLE_PERIOD_S, health.IDLE_PERIOD_S, health.TIMER_PERIOD_S]
+    assert diagnostics.updater.updates == 3

@@ -83,3 +83,36 @@ def test_numba_starts_without_scipy_which_stays_importable(code):
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "ok"
+
+
+def test_the_main_thread_sleeps_until_rospys_shutdown_wakes_it(monkeypatch):
+    """spin_until_shutdown: no wake every 0.5 s as rospy.spin(); rospy's
+    pre-shutdown hook ends it at once, and a shutdown that came before it
+    started (the hook is then called at once by rospy) too."""
+    import threading
+
+    import rospy.core
+
+    hooks = []
+    looks = []
+
+    def is_shutdown():
+        looks.append(1)
+        return False
+
+    monkeypatch.setattr(rospy.core, "add_preshutdown_hook", hooks.append)
+    monkeypatch.setattr(rospy.core, "is_shutdown", is_shutdown)
+    thread = threading.Thread(target=node.spin_until_shutdown, daemon=True)
+    thread.start()
+    for _ in range(500):
+        if hooks:
+            break
+        threading.Event().wait(0.01)
+    thread.join(1.2)  # rospy.spin() would have looked twice by now
+    assert thread.is_alive() and len(looks) == 1
+    hooks[0]("test shutdown")
+    thread.join(node.SPIN_BACKSTOP_S / 2)
+    assert not thread.is_alive()
+
+    monkeypatch.setattr(rospy.core, "add_preshutdown_hook", lambda hook: hook("already shutdown"))
+    node.spin_until_shutdown(backstop_s=60.0)  # returns at once

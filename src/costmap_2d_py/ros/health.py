@@ -27,6 +27,8 @@ from types import SimpleNamespace
 IS_CURRENT = "std_msgs/Bool"
 RATE_WARN_FRACTION = 0.8
 TIMER_PERIOD_S = 0.25
+# with nobody on /diagnostics the timer only looks for a subscriber, this often
+IDLE_PERIOD_S = 1.0
 
 
 class IsCurrentPublisher:
@@ -151,14 +153,19 @@ class CostmapDiagnostics:
         self._thread.start()
 
     def _run(self):
-        while not self._stop.wait(TIMER_PERIOD_S) and not self._is_shutdown():
-            self.tick()
+        period = TIMER_PERIOD_S
+        while not self._stop.wait(period) and not self._is_shutdown():
+            period = TIMER_PERIOD_S if self.tick() else IDLE_PERIOD_S
 
     def tick(self):
         """One timer period: the Updater's update() (which publishes when its
-        ROS-time period is due), unless nobody listens on /diagnostics."""
+        ROS-time period is due), unless nobody listens on /diagnostics.
+        Returns whether somebody listens (the timer runs at TIMER_PERIOD_S
+        then, else it wakes only every IDLE_PERIOD_S to look)."""
         if self.updater.publisher.get_num_connections() > 0:
             self.updater.update()
+            return True
+        return False
 
     def shutdown(self):
         self._stop.set()

@@ -21,11 +21,14 @@ arguments are parsed.
 import argparse
 import linecache
 import sys
+import threading
 
 from costmap_2d_py.kernels import lean_cache
 
 NODE_NAME = "costmap_node"
 DEFAULT_COSTMAPS = ("costmap",)
+# how often the main thread looks at rospy's shutdown besides being woken by it
+SPIN_BACKSTOP_S = 5.0
 
 
 def parse_costmap_names(value):
@@ -101,6 +104,22 @@ def import_numba_without_scipy():
         del sys.modules["scipy"]
 
 
+def spin_until_shutdown(backstop_s=SPIN_BACKSTOP_S):
+    """rospy.spin() without its wake every 0.5 s: the main thread sleeps
+    until rospy shuts down (a pre-shutdown hook wakes it), looking at
+    is_shutdown() only every `backstop_s` besides; Ctrl-C shuts rospy down
+    as rospy.spin() does."""
+    import rospy.core
+
+    done = threading.Event()
+    rospy.core.add_preshutdown_hook(lambda reason: done.set())
+    try:
+        while not rospy.core.is_shutdown() and not done.wait(backstop_s):
+            pass
+    except KeyboardInterrupt:
+        rospy.core.signal_shutdown("keyboard interrupt")
+
+
 def main(argv=None):
     argv = list(sys.argv if argv is None else argv)
     # rospy's own arguments (remappings) are not ours to parse.
@@ -149,7 +168,7 @@ def main(argv=None):
 
     node_services = NodeServices(host, costmaps)
     diagnostics = CostmapDiagnostics(costmaps)
-    rospy.spin()
+    spin_until_shutdown()
     diagnostics.shutdown()
     node_services.shutdown()
     for costmap in costmaps:
