@@ -217,3 +217,51 @@ def test_install_covers_the_connections_to_come_once():
     assert transport.receive_once == transport._lean_reader.receive_once
     peer.close()
     transport.socket.close()
+
+
+class _BatchImpl:
+    """A _SubscriberImpl's fields the batch rule reads."""
+
+    def __init__(self, transport, callbacks):
+        self.connections = [transport]
+        self.add_connection = None
+        self.callbacks = callbacks
+        self.statistics_logger = None
+
+
+def _batch_reader(callback_count=1, latched=False, statistics=False):
+    transport, peer = _connection(rospy.AnyMsg, None, latched=latched)
+    transport.header = {"type": "tf2_msgs/TFMessage", "md5sum": "*", "callerid": "/pub"}
+
+    def on_tf(raw):
+        pass
+
+    callbacks = [(on_tf, None)] + [(lambda raw: None, None)] * (callback_count - 1)
+    impl = _BatchImpl(transport, callbacks)
+    impl.statistics_logger = object() if statistics else None
+    lean_receive.install(impl, batch_callback=on_tf)
+    return transport, peer
+
+
+def test_a_burst_comes_as_one_batch_to_the_only_callback_and_one_message_alone():
+    transport, peer = _batch_reader()
+    bodies = [bytes([k]) * (10 + k) for k in range(5)]
+    peer.sendall(b"".join(_frame(b) for b in bodies))
+    got = transport.receive_once()
+    assert len(got) == 1 and type(got[0]) is lean_receive.RawBatch
+    assert got[0].bodies == bodies and got[0]._connection_header is transport.header
+    assert transport.stat_num_msg == 5
+    peer.sendall(_frame(b"single"))
+    got = transport.receive_once()
+    assert _comparable(got) == [("any", b"single")] and transport.stat_num_msg == 6
+    peer.close()
+
+
+@pytest.mark.parametrize("reader", [dict(callback_count=2), dict(latched=True), dict(statistics=True)])
+def test_no_batch_with_another_callback_a_latched_connection_or_statistics(reader):
+    transport, peer = _batch_reader(**reader)
+    bodies = [b"one", b"two", b"three"]
+    peer.sendall(b"".join(_frame(b) for b in bodies))
+    assert _comparable(transport.receive_once()) == [("any", b) for b in bodies]
+    assert transport.stat_num_msg == 3
+    peer.close()

@@ -7,6 +7,7 @@ from a tf2_ros.Buffer fed by hand, so no node is initialised.
 import io
 import struct
 import threading
+import types
 
 import genpy
 import numpy as np
@@ -372,6 +373,42 @@ def test_a_tf_message_counts_once_after_all_its_transforms_are_in(monkeypatch):
     raw._buff = raw._buff[:-20]  # truncated: the first transform is kept, and counted
     listener._feed(raw, False)
     assert buffer.generation == 2
+
+
+def test_a_burst_of_tf_messages_is_fed_as_its_messages_would_be(monkeypatch):
+    """A RawBatch (lean_receive: what one receive of /tf brought) feeds every
+    message's transforms in order, counts the change once after the last,
+    and drops a malformed message alone, keeping those around it."""
+    from costmap_2d_py.ros import lean_receive, ros_host
+    from costmap_2d_py.ros.ros_host import CountingBuffer, WireTransformListener
+
+    monkeypatch.setattr(rospy.rostime, "_rostime_initialized", True)
+    monkeypatch.setattr(rospy.rostime, "_rostime_current", rospy.Time(12, 0))
+    buffer = CountingBuffer(rospy.Duration(10.0), debug=False)
+    listener = WireTransformListener.__new__(WireTransformListener)  # no subscriptions: fed by hand
+    listener.buffer = buffer
+    drops = []
+    listener._host = types.SimpleNamespace(warn_throttle=lambda period, text, key=None: drops.append(text))
+    listener.last_update = rospy.Time(0)
+    listener.last_update_lock = threading.Lock()
+    listener._scratch = {False: (threading.Lock(), TransformStamped()), True: (threading.Lock(), TransformStamped())}
+    listener._feeders = ros_host._feeders(buffer)
+    bodies = []
+    for secs in (10, 11):
+        out = io.BytesIO()
+        TFMessage([_transform("odom", "base_link", secs), _transform("base_link", "laser", secs)]).serialize(out)
+        bodies.append(out.getvalue())
+    out = io.BytesIO()
+    TFMessage([_transform("odom", "base_link", 12)]).serialize(out)
+    bodies.insert(1, out.getvalue()[:-20])  # a malformed message between the two
+    batch = lean_receive.RawBatch(bodies)
+    batch._connection_header = {"type": "tf2_msgs/TFMessage", "callerid": "/test"}
+    listener._feed(batch, False)
+    assert buffer.generation == 1
+    assert len(drops) == 1 and "malformed TFMessage from /test" in drops[0]
+    for secs in (10, 11):
+        assert buffer.can_transform_core("odom", "laser", rospy.Time(secs, 0))[0]
+    assert buffer.lookup_transform_core("odom", "base_link", rospy.Time(0)).header.stamp == rospy.Time(11, 0)
 
 
 def _laser_scan_raw(secs, frame="laser"):

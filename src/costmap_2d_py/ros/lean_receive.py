@@ -23,6 +23,13 @@ close, logs) is unchanged.
 install(impl) puts it on every connection of a rospy _SubscriberImpl, the
 ones it has and the ones it will get. The connection's thread picks it up
 at its next call.
+
+install(impl, batch_callback=cb), for a raw (rospy.AnyMsg) subscription
+whose only callback is `cb`: the messages one receive brings (a burst of
+/tf, ten a tick from a bag) come as one RawBatch instead of one AnyMsg
+each, so rospy's dispatch and the callback's own steps run once per
+receive. With any other callback on the topic, a latched connection or a
+single message, the messages come one by one as before.
 """
 
 import socket
@@ -54,6 +61,18 @@ def _clock_message(body):
             msg.clock = stamp
             return msg
     return Clock().deserialize(body)
+class RawBatch:
+    """The serialized messages (`bodies`, in order) that one receive brought
+    on one connection, for a callback that takes them together; with the
+    connection's header as `_connection_header`, as an AnyMsg has it."""
+
+    __slots__ = ("bodies", "_connection_header")
+
+    def __init__(self, bodies):
+        self.bodies = bodies
+        self._connection_header = None
+
+
 # rospy's receive size; the buffer returns to it after a larger message.
 _BUFFER_BYTES = 65536
 _SHRINK_ABOVE_BYTES = 1 << 20
@@ -62,8 +81,10 @@ _SHRINK_ABOVE_BYTES = 1 << 20
 class _Reader:
     """receive_once for one connection: the buffer and what is in it."""
 
-    def __init__(self, connection):
+    def __init__(self, connection, batch=None):
         self.connection = connection
+        # (the subscription's impl, the callback that takes a RawBatch) or None
+        self.batch = batch
         self.sock = None
         self.buffer = bytearray(_BUFFER_BYTES)
         self.held = 0
@@ -131,6 +152,8 @@ class _Reader:
                 data_class = protocol.recv_data_class
                 if data_class is Clock:  # the simulated clock: one per tick, and its constructors cost
                     messages = [_clock_message(body) for body in bodies]
+                elif self._batched(bodies, data_class):
+                    messages = [RawBatch(bodies)]
                 else:
                     messages = [data_class().deserialize(body) for body in bodies]
         except TransportTerminated:
@@ -141,7 +164,8 @@ class _Reader:
             raise TransportException("receive_once[%s]: DeserializationError %s" % (connection.name, error)) from None
         except Exception as error:  # rospy's receive_once turns anything else into this too
             raise TransportException("receive_once[%s]: unexpected error %s" % (connection.name, error)) from None
-        connection.stat_num_msg += len(messages)
+        connection.stat_num_msg += len(messages[0].bodies) if messages and type(messages[0]) is RawBatch \
+            else len(messages)
         header = connection.header
         for message in messages:
             message._connection_header = header
@@ -149,26 +173,41 @@ class _Reader:
             connection.latch = messages[-1]
         return messages
 
+    def _batched(self, bodies, data_class):
+        """Whether these raw bodies go to the batch callback as one RawBatch:
+        more than one, not latched (rospy hands the latched message to a
+        callback added later), that callback alone on the topic, and no
+        topic statistics (/enable_statistics counts messages one by one)."""
+        batch = self.batch
+        if batch is None or len(bodies) < 2 or data_class is not rospy.AnyMsg or self.connection.is_latched:
+            return False
+        impl, callback = batch
+        callbacks = impl.callbacks
+        return len(callbacks) == 1 and callbacks[0] == (callback, None) and not getattr(impl, "statistics_logger", None)
 
-def _lean(connection):
+
+def _lean(connection, batch=None):
     if getattr(connection, "_lean_reader", None) is None:
-        reader = _Reader(connection)
+        reader = _Reader(connection, batch)
         connection._lean_reader = reader
         connection.receive_once = reader.receive_once  # receive_loop calls self.receive_once()
     return connection
 
 
-def install(impl):
+def install(impl, batch_callback=None):
     """The rospy _SubscriberImpl `impl` receives on its connections, present
-    and future, with _Reader.receive_once; once per impl."""
+    and future, with _Reader.receive_once; once per impl. With
+    `batch_callback` (the subscription's callback, which takes a RawBatch
+    as well as an AnyMsg), what one receive brings may come as one RawBatch."""
     if getattr(impl, "_lean_receive", False):
         return
     impl._lean_receive = True
+    batch = (impl, batch_callback) if batch_callback is not None else None
     add_connection = impl.add_connection
 
     def add_lean_connection(connection):
-        return add_connection(_lean(connection))
+        return add_connection(_lean(connection, batch))
 
     impl.add_connection = add_lean_connection
     for connection in list(impl.connections):
-        _lean(connection)
+        _lean(connection, batch)

@@ -442,7 +442,8 @@ class WireTransformListener:
         self._scratch = {False: (threading.Lock(), TransformStamped()), True: (threading.Lock(), TransformStamped())}
         self.tf_sub = rospy.Subscriber("/tf", rospy.AnyMsg, self._on_tf, queue_size=None)
         self.tf_static_sub = rospy.Subscriber("/tf_static", rospy.AnyMsg, self._on_tf_static, queue_size=None)
-        lean_receive.install(self.tf_sub.impl)
+        # a burst of /tf comes as one RawBatch (lean_receive); /tf_static is latched: one by one
+        lean_receive.install(self.tf_sub.impl, batch_callback=self._on_tf)
         lean_receive.install(self.tf_static_sub.impl)
 
     def unregister(self):
@@ -473,13 +474,16 @@ class WireTransformListener:
         self.check_for_reset()
         who = header.get("callerid", "default_authority")
         lock, scratch = self._scratch[static]
-        set_transform, done = self._feeders[static]  # a CountingBuffer counts the message once
+        set_transform, done = self._feeders[static]  # a CountingBuffer counts the messages once
+        bodies = raw.bodies if type(raw) is lean_receive.RawBatch else (raw._buff,)
         with lock:
             try:
-                set_transforms_from_bytes(set_transform, raw._buff, who, scratch)
-            except (struct.error, IndexError, UnicodeDecodeError) as error:
-                self._drop(topic, "a malformed TFMessage from %s (%s); the transforms before it were kept"
-                           % (who, error))
+                for body in bodies:
+                    try:
+                        set_transforms_from_bytes(set_transform, body, who, scratch)
+                    except (struct.error, IndexError, UnicodeDecodeError) as error:
+                        self._drop(topic, "a malformed TFMessage from %s (%s); the transforms before it were kept"
+                                   % (who, error))
             finally:
                 if done is not None:
                     done()
