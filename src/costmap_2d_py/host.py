@@ -187,7 +187,6 @@ class WakingEvent(threading.Event):
             waker()
 
 
-
 # --------------------------------------------------------------------------
 # Time stamps
 

@@ -29,8 +29,6 @@ import rospy.core
 import rospy.impl.simtime
 import rospy.rostime
 
-from ..host import WakingEvent  # noqa: F401 (the stop event the loops give wait_until_ns)
-
 _NSEC_PER_SEC = 1000000000
 # how often a waiter looks at its stop event and at rospy's shutdown when
 # nothing wakes it for them (a plain threading.Event)

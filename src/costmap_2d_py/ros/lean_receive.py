@@ -61,6 +61,8 @@ def _clock_message(body):
             msg.clock = stamp
             return msg
     return Clock().deserialize(body)
+
+
 class RawBatch:
     """The serialized messages (`bodies`, in order) that one receive brought
     on one connection, for a callback that takes them together; with the
