@@ -138,6 +138,7 @@ class _Reader:
             self._start(sock)
         protocol = connection.protocol
         messages = []
+        bodies = ()
         try:
             while not messages and not connection.done and not rospy.is_shutdown():
                 bodies = self._take_messages()
@@ -166,8 +167,7 @@ class _Reader:
             raise TransportException("receive_once[%s]: DeserializationError %s" % (connection.name, error)) from None
         except Exception as error:  # rospy's receive_once turns anything else into this too
             raise TransportException("receive_once[%s]: unexpected error %s" % (connection.name, error)) from None
-        connection.stat_num_msg += len(messages[0].bodies) if messages and type(messages[0]) is RawBatch \
-            else len(messages)
+        connection.stat_num_msg += len(bodies) if messages else 0  # a RawBatch counts its bodies
         header = connection.header
         for message in messages:
             message._connection_header = header

@@ -145,47 +145,45 @@ _NSEC_PER_SEC = 1000000000
 _MAX_TIME_SECS = 0xFFFFFFFF  # ros::Time's range: tf2 cannot take a time outside it
 
 
-def _to_rostime(stamp):
-    """The rospy.Time of a host stamp (float seconds, a RosNow, anything
-    with secs and nsecs): exact where the stamp is."""
-    if isinstance(stamp, rospy.Time):
-        return stamp
+def _stamp_parts(stamp):
+    """(secs, nsecs) of a host stamp (float seconds, a RosNow, anything with
+    secs and nsecs) as given to rospy.Time: a RosNow's exact time, a float
+    to the nearest nanosecond (ValueError / OverflowError when it is not
+    finite, as before)."""
     exact = getattr(stamp, "ros_time", None)  # a RosNow
     if exact is not None:
-        return exact
+        stamp = exact
     if hasattr(stamp, "secs") and hasattr(stamp, "nsecs"):
-        return rospy.Time(int(stamp.secs), int(stamp.nsecs))
-    stamp = float(stamp)
-    if stamp == 0.0:
-        return rospy.Time(0)
-    ns = int(round(stamp * 1e9))
-    return rospy.Time(ns // 1000000000, ns % 1000000000)
+        return int(stamp.secs), int(stamp.nsecs)
+    return divmod(int(round(float(stamp) * 1e9)), _NSEC_PER_SEC)
+
+
+def _to_rostime(stamp):
+    """The rospy.Time of a host stamp: exact where the stamp is."""
+    if isinstance(stamp, rospy.Time):
+        return stamp
+    exact = getattr(stamp, "ros_time", None)
+    if exact is not None:
+        return exact
+    return rospy.Time(*_stamp_parts(stamp))
 
 
 def _tf_time(stamp):
-    """The _TfTime of a host stamp (float seconds, a RosNow, anything with
-    secs and nsecs), or None when it is outside ros::Time's range (the
-    caller goes through rospy.Time, which says what is wrong)."""
-    if isinstance(stamp, RosNow) and stamp.ros_time is not None:
-        stamp = stamp.ros_time
-    if hasattr(stamp, "secs") and hasattr(stamp, "nsecs"):
-        secs, nsecs = int(stamp.secs), int(stamp.nsecs)
-        if not 0 <= nsecs < _NSEC_PER_SEC:
-            secs, nsecs = secs + nsecs // _NSEC_PER_SEC, nsecs % _NSEC_PER_SEC  # genpy's canonical form
-    else:
-        stamp = float(stamp)
-        if stamp == 0.0:
-            return _TF_LATEST
-        if not math.isfinite(stamp):
-            return None
-        secs, nsecs = divmod(int(round(stamp * 1e9)), _NSEC_PER_SEC)
+    """The _TfTime of a host stamp, or None when it is not finite or outside
+    ros::Time's range (the caller goes through rospy.Time, which says what
+    is wrong)."""
+    try:
+        secs, nsecs = _stamp_parts(stamp)
+    except (ValueError, OverflowError):
+        return None
+    if not 0 <= nsecs < _NSEC_PER_SEC:
+        secs, nsecs = secs + nsecs // _NSEC_PER_SEC, nsecs % _NSEC_PER_SEC  # genpy's canonical form
     if not 0 <= secs <= _MAX_TIME_SECS:
         return None
     # genpy's to_sec, operation for operation
     return _TfTime(float(secs) + float(nsecs) / 1e9)
 
 
-_TF_LATEST = _TfTime(0.0)
 _CORE_CALLS = ("lookup_transform_core", "can_transform_core")
 _takes_tf_time = {}  # buffer class -> whether its core calls are tf2_py's own
 
@@ -202,6 +200,8 @@ def _core_time(buffer, stamp):
             getattr(cls, name, None) is getattr(tf2_py.BufferCore, name) for name in _CORE_CALLS)
     when = _tf_time(stamp) if fast else None
     return when if when is not None else _to_rostime(stamp)
+
+
 _DELIVERIES = deferred.process_deliveries()
 
 
