@@ -204,6 +204,29 @@ def test_bytes_feed_the_buffer_as_the_messages_do():
         == pytest.approx(0.15)
 
 
+def test_bytes_feed_the_stamp_genpy_deserializes_even_past_a_second_of_nanoseconds():
+    # a publisher may put nanoseconds of a second or more on the wire:
+    # TFMessage.deserialize keeps them as they are (no canon, unlike a lone
+    # Header's), and tf2 gets that Time's to_sec; the bytes path must give
+    # tf2 the very same double
+    _, raw = _tf_message()
+    wire = bytearray(raw)
+    struct.pack_into("<II", wire, 4 + 4, 9, 1999999999)  # the first transform's stamp: 9 s + 1.999999999 s
+    wire = bytes(wire)
+    decoded = TFMessage().deserialize(wire)
+    assert (decoded.transforms[0].header.stamp.secs, decoded.transforms[0].header.stamp.nsecs) == (9, 1999999999)
+    ours, reference = tf2_py.BufferCore(rospy.Duration(10)), tf2_py.BufferCore(rospy.Duration(10))
+    scratch = TransformStamped()
+    assert set_transforms_from_bytes(ours.set_transform, wire, "pub", scratch) == 3
+    for ts in decoded.transforms:
+        reference.set_transform(ts, "pub")
+    assert ours.all_frames_as_yaml() == reference.all_frames_as_yaml()
+    for when in (rospy.Time(10, 999999999), rospy.Time(10, 500000000), rospy.Time(0)):
+        a = ours.lookup_transform_core("odom", "base_link", when)
+        b = reference.lookup_transform_core("odom", "base_link", when)
+        assert (a.transform, a.header.stamp) == (b.transform, b.header.stamp)
+
+
 def test_a_truncated_message_raises_after_feeding_the_whole_transforms_before_it():
     _, raw = _tf_message()
     fed = []
