@@ -64,9 +64,10 @@ def shared_dir(option):
     return None
 
 
-def run_case(shared, case, out_dir, setup, numba_cache_dir=None):
+def run_case(shared, case, out_dir, setup, numba_cache_dir=None, extra_env=None):
     """Play `case` once into the live node (with numba's cache in
-    `numba_cache_dir` when given); (timing dict, identical bool or None, log path)."""
+    `numba_cache_dir` when given, and the variables of `extra_env`, a dict,
+    in its environment); (timing dict, identical bool or None, log path)."""
     conformance = os.path.join(shared, "conformance")
     log_path = out_dir + ".log"
     os.makedirs(os.path.dirname(out_dir), exist_ok=True)
@@ -74,6 +75,7 @@ def run_case(shared, case, out_dir, setup, numba_cache_dir=None):
     env.setdefault("ROS_HOSTNAME", "127.0.0.1")
     if numba_cache_dir is not None:
         env["NUMBA_CACHE_DIR"] = numba_cache_dir
+    env.update(extra_env or {})
     cmd = ["/usr/bin/python3", os.path.join(conformance, "run_scenario.py"), os.path.join(conformance, "cases", case),
            "--out", out_dir, "--node-cmd", NODE_CMD, "--setup", setup]
     with open(log_path, "w") as log:
