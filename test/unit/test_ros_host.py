@@ -259,7 +259,6 @@ def test_unregister_during_a_reopen_unregisters_the_new_subscriber(monkeypatch):
     """advertise() reopens a subscription as a filtering one (another
     thread); an unregister() while that new rospy.Subscriber is being made
     must not leave it registered."""
-    from costmap_2d_py.ros import ros_host
 
     monkeypatch.setattr(rospy, "Subscriber", _FakeSubscriber)
     _FakeSubscriber.made = []
@@ -367,7 +366,6 @@ def test_transform_generation_only_for_the_buffer_the_host_made():
 
 
 def test_a_tf_message_counts_once_after_all_its_transforms_are_in(monkeypatch):
-    from costmap_2d_py.ros import ros_host
     from costmap_2d_py.ros.ros_host import CountingBuffer, WireTransformListener
 
     monkeypatch.setattr(rospy.rostime, "_rostime_initialized", True)
@@ -402,7 +400,7 @@ def test_a_burst_of_tf_messages_is_fed_as_its_messages_would_be(monkeypatch):
     """A RawBatch (lean_receive: what one receive of /tf brought) feeds every
     message's transforms in order, counts the change once after the last,
     and drops a malformed message alone, keeping those around it."""
-    from costmap_2d_py.ros import lean_receive, ros_host
+    from costmap_2d_py.ros import lean_receive
     from costmap_2d_py.ros.ros_host import CountingBuffer, WireTransformListener
 
     monkeypatch.setattr(rospy.rostime, "_rostime_initialized", True)
@@ -456,7 +454,7 @@ def test_a_sensor_message_waits_for_the_loop_sees_its_arrival_time_and_is_kept_a
     waits: its callback runs at the drain, where host.now() is the time it
     came; one still waiting when its subscription ends is delivered first;
     with no drainer it is delivered at once."""
-    from costmap_2d_py.ros import deferred, ros_host
+    from costmap_2d_py.ros import deferred
 
     monkeypatch.setattr(rospy, "Subscriber", _FakeSubscriber)
     deliveries = deferred.Deliveries()

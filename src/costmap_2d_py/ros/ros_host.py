@@ -41,7 +41,6 @@ Two choices worth knowing:
 """
 
 import logging
-import math
 import struct
 import threading
 import traceback
